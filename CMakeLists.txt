@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(placerec VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(PLACEREC_BUILD_TESTS "Build the GoogleTest suite and benchmarks" ON)
+set(PLACEREC_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Shared photos with ground truth; the PLACEREC_DATA environment variable overrides it at run time")
+
+# Warnings on for our own code; third-party headers come in as SYSTEM includes.
+set(PLACEREC_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann calib3d ximgproc)
+find_package(Eigen3 CONFIG REQUIRED)
+find_package(spdlog CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+# SuiteSparse 5.12 on Debian ships neither a CMake config nor a pkg-config file.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(SuiteSparse::CHOLMOD INTERFACE IMPORTED)
+set_target_properties(SuiteSparse::CHOLMOD PROPERTIES
+  INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}"
+  INTERFACE_LINK_LIBRARIES "${CHOLMOD_LIBRARY};${SUITESPARSECONFIG_LIBRARY}")
+
+add_subdirectory(core)
+add_subdirectory(clients)
+
+if(PLACEREC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

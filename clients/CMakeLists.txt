@@ -1,0 +1,15 @@
+# Shared by the placerec CLI and the offline benchmarks: flags and drawing.
+add_library(placerec_cli_support STATIC
+  pipeline_flags.cc
+  overlay.cc
+  json_writer.cc
+)
+target_link_libraries(placerec_cli_support PUBLIC placerec_core CLI11::CLI11)
+target_compile_options(placerec_cli_support PRIVATE ${PLACEREC_WARNINGS})
+
+add_executable(placerec
+  placerec_main.cc
+  segment_command.cc
+)
+target_link_libraries(placerec PRIVATE placerec_cli_support spdlog::spdlog)
+target_compile_options(placerec PRIVATE ${PLACEREC_WARNINGS})

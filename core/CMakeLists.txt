@@ -1,0 +1,20 @@
+add_library(placerec_core
+  status.cc
+  image_decode.cc
+  sift.cc
+  superpixels.cc
+  superpixel_graph.cc
+  color.cc
+  sky_ground.cc
+  dirichlet_solver.cc
+  random_walker.cc
+  jigsaw.cc
+  saliency.cc
+  pipeline.cc
+)
+target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(placerec_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(placerec_core
+  PUBLIC ${OpenCV_LIBS} Eigen3::Eigen
+  PRIVATE SuiteSparse::CHOLMOD spdlog::spdlog)
+target_compile_options(placerec_core PRIVATE ${PLACEREC_WARNINGS})

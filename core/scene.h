@@ -1,0 +1,64 @@
+// The scene description: everything the pipeline learned from one image,
+// as one value. The place database and the storage mirror consume it.
+// Thread-compatible value type.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "core/jigsaw.h"
+
+namespace placerec {
+
+// One region of the final segmentation: the sky, the ground, or an object
+// (one or more superpixels grouped by the jigsaw puzzle).
+struct Region {
+  RegionKind kind = RegionKind::kObject;
+  std::vector<int> superpixels;  // members, ascending
+  double area = 0.0;             // s_i of eq. (3), full-resolution pixels
+  int sift_count = 0;            // n_i of eq. (3)
+  cv::Rect bbox;                 // full resolution
+  double saliency = 0.0;         // eq. (3); 0 for sky and ground
+  bool salient = false;          // selected as a salient object
+};
+
+// A salient object (Section III.A): a landmark of the place.
+struct SalientObject {
+  int region = 0;                               // index into SceneDescription::regions
+  cv::Rect bbox;                                // full resolution
+  double area = 0.0;                            // full-resolution pixels
+  double saliency = 0.0;                        // eq. (3)
+  std::vector<std::vector<cv::Point>> contour;  // outer contours, full-resolution pixels
+  std::vector<cv::KeyPoint> keypoints;          // the SIFT keypoints inside
+  cv::Mat descriptors;                          // CV_32F, one row per keypoint
+};
+
+// Milliseconds per stage of one Describe() call.
+struct StageTimings {
+  double decode_ms = 0.0;       // header checks and JPEG/PNG decoding (0 when given pixels)
+  double resize_ms = 0.0;       // working-resolution copy and HSV conversion
+  double sift_ms = 0.0;         // SIFT detection and description
+  double superpixels_ms = 0.0;  // superpixel segmentation
+  double graph_ms = 0.0;        // superpixel graph G = (V, E)
+  double sky_ground_ms = 0.0;   // eq. (1), eq. (2) growth
+  double jigsaw_ms = 0.0;       // random-walk testing loop and grouping
+  double saliency_ms = 0.0;     // eq. (3) and object extraction
+  double total_ms = 0.0;        // the whole Describe() call
+};
+
+struct SceneDescription {
+  cv::Size image_size;               // full resolution
+  int sift_total = 0;                // keypoints detected in the image
+  int sift_kept = 0;                 // keypoints inside salient objects (what a database stores)
+  int superpixel_count = 0;          // |V|
+  cv::Mat superpixel_labels;         // CV_32S, at the working resolution
+  std::vector<int> region_of;        // per superpixel: index into regions
+  std::vector<Region> regions;       // sky, ground and objects
+  std::vector<SalientObject> salient_objects;
+  JigsawStats jigsaw;                // what the testing loop decided
+  StageTimings timings;
+};
+
+}  // namespace placerec

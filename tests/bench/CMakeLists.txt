@@ -1,0 +1,4 @@
+# Benchmarks: run by hand, never by ctest (figures, not pass/fail).
+add_executable(placerec-bench-pipeline pipeline_bench.cc)
+target_link_libraries(placerec-bench-pipeline PRIVATE placerec_cli_support)
+target_compile_options(placerec-bench-pipeline PRIVATE ${PLACEREC_WARNINGS})

@@ -1,0 +1,2 @@
+placerec_add_test(image_decode_test SOURCES image_decode_test.cc)
+placerec_add_test(random_walker_test SOURCES dirichlet_solver_test.cc random_walker_test.cc)

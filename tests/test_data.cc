@@ -1,0 +1,42 @@
+#include "tests/test_data.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+namespace placerec::testing {
+
+std::optional<std::string> DataRoot() {
+  for (const char* var : {"PLACEREC_DATA", "PLACEREC_DATA_DEFAULT"}) {
+    const char* value = std::getenv(var);
+    if (value != nullptr && *value != '\0') {
+      if (std::filesystem::is_directory(value)) return std::string(value);
+      return std::nullopt;  // an explicit setting that does not exist means absent
+    }
+  }
+  if (std::filesystem::is_directory("../shared/data")) return std::string("../shared/data");
+  return std::nullopt;
+}
+
+std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+std::vector<std::string> StrechaImages(const std::string& relative) {
+  std::vector<std::string> paths;
+  const std::optional<std::string> root = DataRoot();
+  if (!root) return paths;
+  const std::filesystem::path dir = std::filesystem::path(*root) / relative / "images";
+  if (!std::filesystem::is_directory(dir)) return paths;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".jpg") paths.push_back(entry.path().string());
+  }
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+}  // namespace placerec::testing
