@@ -7,8 +7,9 @@ void PipelineFlags::Register(CLI::App& command) {
                      "random-walk graph: superpixel (default) or pixel (the pixel lattice)")
       ->check(CLI::IsMember({"superpixel", "pixel"}));
   command.add_option("--superpixels", superpixel_method,
-                     "superpixel method: fh (Felzenszwalb-Huttenlocher, default) or slic")
-      ->check(CLI::IsMember({"fh", "slic"}));
+                     "superpixel method: fh (Felzenszwalb-Huttenlocher, default), fh-opencv "
+                     "(OpenCV ximgproc's implementation of it) or slic")
+      ->check(CLI::IsMember({"fh", "fh-opencv", "slic"}));
   command.add_option("--working-side", options.working_max_side,
                      "longer side of the working image for superpixels and random walks")
       ->capture_default_str();
@@ -30,8 +31,9 @@ void PipelineFlags::Register(CLI::App& command) {
 Status PipelineFlags::Resolve() {
   options.random_walk.mode = random_walk_mode == "pixel" ? RandomWalkGraphMode::kPixelLattice
                                                          : RandomWalkGraphMode::kSuperpixelGraph;
-  options.superpixels.method =
-      superpixel_method == "slic" ? SuperpixelMethod::kSlic : SuperpixelMethod::kFelzenszwalb;
+  options.superpixels.method = superpixel_method == "slic"        ? SuperpixelMethod::kSlic
+                               : superpixel_method == "fh-opencv" ? SuperpixelMethod::kFelzenszwalbOpenCv
+                                                                  : SuperpixelMethod::kFelzenszwalb;
   return options.Validate();
 }
 

@@ -2,6 +2,7 @@ add_library(placerec_core
   status.cc
   image_decode.cc
   sift.cc
+  felzenszwalb.cc
   superpixels.cc
   superpixel_graph.cc
   color.cc

@@ -80,32 +80,29 @@ class JigsawRun {
   // accounts for more than 70% of the total size of all the superpixels in V_uk."
   void SplitUnknownBySize() {
     std::vector<int> unknown;
-    double total = 0.0;
     for (int v = 0; v < n_; ++v) {
-      if (known_[At(v)]) continue;
-      unknown.push_back(v);
-      total += graph_.nodes[At(v)].area;
+      if (!known_[At(v)]) unknown.push_back(v);
     }
-    std::stable_sort(unknown.begin(), unknown.end(), [&](int a, int b) {
-      return graph_.nodes[At(a)].area > graph_.nodes[At(b)].area;
-    });
-    double cumulative = 0.0;
-    for (int v : unknown) {
-      if (cumulative > options_.large_area_fraction * total) break;
+    for (int v : SelectLarge(graph_, unknown, options_.large_area_fraction)) {
       large_[At(v)] = true;
-      cumulative += graph_.nodes[At(v)].area;
       ++grouping_.stats.large;
     }
     grouping_.stats.small = static_cast<int>(unknown.size()) - grouping_.stats.large;
     // Without any sky or ground there is no label 2 to test against: the
     // largest superpixel, the surest piece, becomes the first known object.
     if (grouping_.stats.known_at_start == 0 && !unknown.empty()) {
-      const int first = unknown.front();
+      const int first = LargestOf(unknown);
       known_[At(first)] = true;
       tested_[At(first)] = true;
       grouping_.large_decision[At(first)] = kDecidedDirectly;
       ++grouping_.stats.decided_directly;
     }
+  }
+
+  int LargestOf(const std::vector<int>& candidates) const {
+    return *std::max_element(candidates.begin(), candidates.end(), [&](int a, int b) {
+      return graph_.nodes[At(a)].area < graph_.nodes[At(b)].area;
+    });
   }
 
   bool Adjacent(int v, const std::vector<bool>& set) const {
@@ -168,11 +165,10 @@ class JigsawRun {
     // probabilities relating to v_j is recorded in v_n and v_j is put into
     // V_ud"; small neighbours record theirs for the last step.
     bool similar_large_neighbour = false;
-    for (const Adjacency& a : graph_.neighbors[At(j)]) {
-      if (known_[At(a.node)]) continue;
-      const double p = (*probabilities)[At(a.node)];
-      records_[At(a.node)].push_back(Record{j, p});
-      if (large_[At(a.node)] && p > options_.high_probability) similar_large_neighbour = true;
+    for (int n : UnknownNeighbours(j)) {
+      const double p = (*probabilities)[At(n)];
+      records_[At(n)].push_back(Record{j, p});
+      if (large_[At(n)] && p > options_.high_probability) similar_large_neighbour = true;
     }
     if (similar_large_neighbour) {
       grouping_.large_decision[At(j)] = kUndecided;
@@ -184,6 +180,42 @@ class JigsawRun {
       ++grouping_.stats.decided_directly;
     }
     return Status::Ok();
+  }
+
+  // The neighbours of v that are still in V_uk. A large superpixel also
+  // counts as a neighbour when only small ones lie between: the slivers that
+  // superpixel methods leave along colour edges are "details or noise" and
+  // must not hide two pieces of one object from each other.
+  std::vector<int> UnknownNeighbours(int v) const {
+    std::vector<int> out;
+    for (const Adjacency& a : graph_.neighbors[At(v)]) {
+      if (known_[At(a.node)]) continue;
+      out.push_back(a.node);
+      if (large_[At(a.node)]) continue;
+      for (const Adjacency& b : graph_.neighbors[At(a.node)]) {
+        if (b.node != v && large_[At(b.node)] && !known_[At(b.node)]) out.push_back(b.node);
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  // Large superpixels adjacent to v directly or through one small superpixel.
+  std::vector<int> LargeNeighbours(int v) const {
+    std::vector<int> out;
+    for (const Adjacency& a : graph_.neighbors[At(v)]) {
+      if (large_[At(a.node)]) {
+        out.push_back(a.node);
+        continue;
+      }
+      for (const Adjacency& b : graph_.neighbors[At(a.node)]) {
+        if (b.node != v && large_[At(b.node)]) out.push_back(b.node);
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
   }
 
   // The probability that the test of `tested` recorded on `on`, or -1.
@@ -201,8 +233,7 @@ class JigsawRun {
     DisjointSets groups(n_);
     for (int u = 0; u < n_; ++u) {
       if (grouping_.large_decision[At(u)] != kUndecided) continue;
-      for (const Adjacency& a : graph_.neighbors[At(u)]) {
-        const int w = a.node;
+      for (const int w : LargeNeighbours(u)) {
         if (w <= u || grouping_.large_decision[At(w)] != kUndecided) continue;
         if (RecordedProbability(w, u) > options_.high_probability &&
             RecordedProbability(u, w) > options_.high_probability) {
@@ -221,6 +252,8 @@ class JigsawRun {
 
   void AssignRegions(DisjointSets& groups) {
     grouping_.region_of.assign(Size(), -1);
+    grouping_.piece_of.resize(Size());
+    std::iota(grouping_.piece_of.begin(), grouping_.piece_of.end(), 0);
     AssignBackground();
     std::vector<int> region_of_root(Size(), -1);
     for (int v = 0; v < n_; ++v) {
@@ -262,6 +295,7 @@ class JigsawRun {
       }
       if (best->probability > options_.high_probability) {
         grouping_.region_of[At(v)] = grouping_.region_of[At(best->tested)];
+        grouping_.piece_of[At(v)] = best->tested;
         ++grouping_.stats.small_assigned;
       } else {
         grouping_.region_of[At(v)] = NewRegion(RegionKind::kObject);
@@ -277,14 +311,15 @@ class JigsawRun {
     bool progress = true;
     while (progress) {
       progress = false;
-      std::vector<std::pair<int, int>> joins;  // (superpixel, region) decided this layer
+      std::vector<std::pair<int, int>> joins;  // (superpixel, neighbour joined) this layer
       for (int v = 0; v < n_; ++v) {
         if (grouping_.region_of[At(v)] >= 0) continue;
-        const int region = MostSimilarNeighbourObject(v);
-        if (region >= 0) joins.emplace_back(v, region);
+        const int neighbour = MostSimilarObjectNeighbour(v);
+        if (neighbour >= 0) joins.emplace_back(v, neighbour);
       }
-      for (const auto& [v, region] : joins) {
-        grouping_.region_of[At(v)] = region;
+      for (const auto& [v, neighbour] : joins) {
+        grouping_.region_of[At(v)] = grouping_.region_of[At(neighbour)];
+        grouping_.piece_of[At(v)] = grouping_.piece_of[At(neighbour)];
         ++grouping_.stats.small_assigned;
         progress = true;
       }
@@ -296,10 +331,10 @@ class JigsawRun {
     }
   }
 
-  // The object region of the assigned neighbour closest by eq. (2), if it is
-  // closer than small_similar_distance; else -1.
-  int MostSimilarNeighbourObject(int v) const {
-    int best_region = -1;
+  // The neighbour in an object region closest by eq. (2), if it is closer
+  // than small_similar_distance; else -1.
+  int MostSimilarObjectNeighbour(int v) const {
+    int best = -1;
     double best_distance = options_.small_similar_distance;
     for (const Adjacency& a : graph_.neighbors[At(v)]) {
       const int region = grouping_.region_of[At(a.node)];
@@ -308,10 +343,10 @@ class JigsawRun {
                                            graph_.nodes[At(a.node)].mean_colour);
       if (d < best_distance) {
         best_distance = d;
-        best_region = region;
+        best = a.node;
       }
     }
-    return best_region;
+    return best;
   }
 
   const SuperpixelGraph& graph_;
@@ -339,6 +374,23 @@ Status JigsawOptions::Validate() const {
     return InvalidArgumentError("small similar distance must be >= 0");
   }
   return Status::Ok();
+}
+
+std::vector<int> SelectLarge(const SuperpixelGraph& graph, std::vector<int> candidates,
+                             double fraction) {
+  double total = 0.0;
+  for (int v : candidates) total += graph.nodes[static_cast<std::size_t>(v)].area;
+  std::stable_sort(candidates.begin(), candidates.end(), [&](int a, int b) {
+    return graph.nodes[static_cast<std::size_t>(a)].area > graph.nodes[static_cast<std::size_t>(b)].area;
+  });
+  double cumulative = 0.0;
+  std::size_t m = 0;
+  while (m < candidates.size() && !(cumulative > fraction * total)) {
+    cumulative += graph.nodes[static_cast<std::size_t>(candidates[m])].area;
+    ++m;
+  }
+  candidates.resize(m);
+  return candidates;
 }
 
 Result<Grouping> GroupSuperpixels(const SuperpixelGraph& graph, const SkyGround& sky_ground,

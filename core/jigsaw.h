@@ -54,12 +54,21 @@ struct JigsawStats {
 struct Grouping {
   std::vector<int> region_of;           // per superpixel: its region
   std::vector<RegionKind> region_kind;  // per region
+  // Per superpixel: the large superpixel whose piece of the puzzle it is
+  // (itself when large, sky, ground or a small object of its own).
+  std::vector<int> piece_of;
   // Per superpixel: 0 not large, 1 large and decided directly, 2 large and undecided.
   std::vector<std::uint8_t> large_decision;
   JigsawStats stats;
 
   int region_count() const { return static_cast<int>(region_kind.size()); }
 };
+
+// The split of V_uk into V_uk,b and V_uk,s: of `candidates` (superpixel
+// indices), the first m by descending area whose total is more than
+// `fraction` of all the candidates' area. Ties keep the candidates' order.
+std::vector<int> SelectLarge(const SuperpixelGraph& graph, std::vector<int> candidates,
+                             double fraction);
 
 // walker must have been made for `graph`. Fails only if a solve fails.
 Result<Grouping> GroupSuperpixels(const SuperpixelGraph& graph, const SkyGround& sky_ground,

@@ -17,10 +17,11 @@ namespace placerec {
 
 struct SaliencyOptions {
   // beta of eq. (3), per (full-resolution pixels per keypoint). With the
-  // threshold below an object is salient under -ln(threshold)/beta pixels per
-  // keypoint. Chosen by measurement so about 30% of SIFT descriptors are kept
-  // on the Strecha photos, as in Table 1 (see README "Parameters").
-  double beta = 0.01;
+  // threshold below an object is salient under -ln(threshold)/beta = 116
+  // pixels per keypoint. Chosen by measurement so about 30% of SIFT
+  // descriptors are kept on the Strecha photos, as in Table 1 (0.005 keeps
+  // 48%, 0.006 34%, 0.007 23%, 0.01 9%; README "Parameters").
+  double beta = 0.006;
   // "Any region that has saliency value higher than a threshold value will be
   // selected as a salient object."
   double threshold = 0.5;
@@ -31,6 +32,10 @@ struct SaliencyOptions {
   // Criterion 1, "the objects should not be too big": a region over this
   // fraction of the image is likely occluded from another view point.
   double max_area_fraction = 0.25;
+  // A region over max_area_fraction is a surface (a wall of one colour with
+  // the objects on it), not an object: split it back into its pieces (each
+  // large superpixel with the small ones given to it) and judge those.
+  bool split_oversized = true;
 
   Status Validate() const;
 };
@@ -39,8 +44,10 @@ struct SaliencyOptions {
 double Saliency(double area, int sift_count, double beta);
 
 // One Region per grouping region with area, SIFT count, bbox and saliency;
-// `salient` set by eq. (3), min_sift and max_area_fraction.
-std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, const Grouping& grouping,
+// `salient` set by eq. (3), min_sift and max_area_fraction. With
+// split_oversized, oversized object regions are first split into their
+// pieces, which rewrites grouping.region_of and grouping.region_kind.
+std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
                                    const SaliencyOptions& options);
 
 }  // namespace placerec

@@ -21,8 +21,9 @@ namespace placerec {
 struct SkyGroundOptions {
   // alpha of eq. (1), per full-resolution pixel. With the paper's threshold
   // 0.98, a superpixel is uniform below -ln(0.98)/alpha keypoints per pixel:
-  // 40 gives one keypoint per 2,000 px, about 1/25 of the mean density of
-  // the Strecha photos (chosen by measurement, see README "Parameters").
+  // 40 puts that at 5.1e-4, one tenth of the mean SIFT density of the Strecha
+  // photos (4.9e-3), below the mode of the textured top and bottom
+  // superpixels (1e-3 to 1e-2; README "Parameters").
   double alpha = 40.0;
   // Eq. (1) threshold: "in our work, we choose the threshold = 0.98".
   double uniform_threshold = 0.98;
@@ -31,6 +32,12 @@ struct SkyGroundOptions {
   double top_fraction = 1.0 / 3.0;
   // "Bottom portion": likewise for the ground (floor) from the bottom.
   double bottom_fraction = 1.0 / 3.0;
+  // Smallest seed, as a fraction of the image area. Eq. (1) can only tell a
+  // uniform patch from a textured one when the patch is large enough to show
+  // keypoints: on 1% of a 768x512 photo the mean density of the Strecha
+  // photos predicts ~20 keypoints, while a sliver along an object's edge
+  // holds none whatever its texture.
+  double min_seed_area_fraction = 0.01;
   // Neighbours closer than this by eq. (2) are "similar" and join the sky or
   // ground (D_cyl in [0, sqrt(5)]; chosen by measurement, see README).
   double similar_distance = 0.08;

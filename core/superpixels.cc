@@ -1,5 +1,7 @@
 #include "core/superpixels.h"
 
+#include "core/felzenszwalb.h"
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/segmentation.hpp>
 #include <opencv2/ximgproc/slic.hpp>
@@ -26,6 +28,25 @@ int CompactLabels(cv::Mat& labels, int max_label) {
 class FelzenszwalbSegmenter final : public SuperpixelSegmenter {
  public:
   explicit FelzenszwalbSegmenter(const SuperpixelOptions& options)
+      : params_{options.fh_sigma, options.fh_k, options.fh_min_size, false} {}
+
+  Result<SuperpixelSegmentation> Segment(const cv::Mat& bgr) override {
+    SuperpixelSegmentation result;
+    try {
+      result.count = FelzenszwalbSegment(bgr, params_, result.labels);
+    } catch (const cv::Exception& e) {
+      return InternalError(std::string("graph segmentation failed: ") + e.what());
+    }
+    return result;
+  }
+
+ private:
+  FelzenszwalbParams params_;
+};
+
+class OpenCvFelzenszwalbSegmenter final : public SuperpixelSegmenter {
+ public:
+  explicit OpenCvFelzenszwalbSegmenter(const SuperpixelOptions& options)
       : segmentation_(cv::ximgproc::segmentation::createGraphSegmentation(
             options.fh_sigma, options.fh_k, options.fh_min_size)) {}
 
@@ -86,7 +107,14 @@ Status SuperpixelOptions::Validate() const {
 }
 
 std::unique_ptr<SuperpixelSegmenter> MakeSuperpixelSegmenter(const SuperpixelOptions& options) {
-  if (options.method == SuperpixelMethod::kSlic) return std::make_unique<SlicSegmenter>(options);
+  switch (options.method) {
+    case SuperpixelMethod::kSlic:
+      return std::make_unique<SlicSegmenter>(options);
+    case SuperpixelMethod::kFelzenszwalbOpenCv:
+      return std::make_unique<OpenCvFelzenszwalbSegmenter>(options);
+    case SuperpixelMethod::kFelzenszwalb:
+      break;
+  }
   return std::make_unique<FelzenszwalbSegmenter>(options);
 }
 

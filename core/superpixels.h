@@ -17,8 +17,9 @@
 namespace placerec {
 
 enum class SuperpixelMethod {
-  kFelzenszwalb,  // graph-based segmentation [22], the paper's choice
-  kSlic,          // simple linear iterative clustering, for comparison
+  kFelzenszwalb,        // graph-based segmentation [22], the paper's choice (core/felzenszwalb.h)
+  kFelzenszwalbOpenCv,  // the same algorithm as OpenCV ximgproc implements it, for cross-checks
+  kSlic,                // simple linear iterative clustering (OpenCV ximgproc), for comparison
 };
 
 struct SuperpixelOptions {

@@ -1,17 +1,21 @@
 find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
-# placerec_add_test(NAME SOURCES... [LABELS l...] [LIBS libs...]): one GoogleTest
-# binary, its tests discovered into ctest with PLACEREC_DATA pointing at the shared photos.
+# placerec_add_test(NAME SOURCES... [LABEL l] [LIBS libs...]): one GoogleTest
+# binary, its tests discovered into ctest with PLACEREC_DATA pointing at the
+# shared photos. One label per binary (default "unit"): gtest_discover_tests
+# flattens its PROPERTIES, so a list value would not survive.
 function(placerec_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LABELS;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE placerec_test_support ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_compile_options(${name} PRIVATE ${PLACEREC_WARNINGS})
-  set(labels unit ${ARG_LABELS})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${labels}" ENVIRONMENT "PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}")
+    PROPERTIES ENVIRONMENT "PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}" LABELS ${ARG_LABEL})
 endfunction()
 
 add_library(placerec_test_support STATIC test_data.cc)

@@ -1,2 +1,7 @@
 placerec_add_test(image_decode_test SOURCES image_decode_test.cc)
 placerec_add_test(random_walker_test SOURCES dirichlet_solver_test.cc random_walker_test.cc)
+placerec_add_test(equations_test SOURCES equations_test.cc)
+placerec_add_test(jigsaw_test SOURCES jigsaw_test.cc)
+placerec_add_test(range_tree_test SOURCES range_tree_test.cc)
+placerec_add_test(superpixels_test SOURCES superpixels_test.cc)
+placerec_add_test(pipeline_test SOURCES pipeline_test.cc LABEL data)
