@@ -10,6 +10,8 @@ target_compile_options(placerec_cli_support PRIVATE ${PLACEREC_WARNINGS})
 add_executable(placerec
   placerec_main.cc
   segment_command.cc
+  eval_command.cc
+  progress_bar.cc
 )
 target_link_libraries(placerec PRIVATE placerec_cli_support spdlog::spdlog)
 target_compile_options(placerec PRIVATE ${PLACEREC_WARNINGS})

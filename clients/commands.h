@@ -12,5 +12,6 @@ inline constexpr int kExitFailure = 1;  // the work failed (bad input, I/O)
 inline constexpr int kExitUsage = 2;    // the command line was wrong
 
 void AddSegmentCommand(CLI::App& app, int& exit_code);
+void AddEvalCommand(CLI::App& app, int& exit_code);
 
 }  // namespace placerec::cli

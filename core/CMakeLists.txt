@@ -12,6 +12,12 @@ add_library(placerec_core
   jigsaw.cc
   saliency.cc
   pipeline.cc
+  sequence.cc
+  evaluation.cc
+  object_matcher.cc
+  landmark_index.cc
+  place_database.cc
+  sift_database.cc
 )
 target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(placerec_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,173 @@
+#include "core/landmark_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace placerec {
+namespace {
+
+// SplitMix64's finaliser: a good 64-bit mixing function for MinHash.
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// The SIFT-count window of Fig. 2: [n(1 - w), n(1 + w)].
+std::pair<int, int> CountWindow(int n, double w) {
+  return {static_cast<int>(std::ceil(n * (1.0 - w) - 1e-9)),
+          static_cast<int>(std::floor(n * (1.0 + w) + 1e-9))};
+}
+
+}  // namespace
+
+Status LandmarkIndexOptions::Validate() const {
+  if (count_window < 0.0 || count_window >= 1.0) {
+    return InvalidArgumentError("count_window must be in [0, 1)");
+  }
+  if (codes_per_descriptor < 1 || codes_per_descriptor > 16) {
+    return InvalidArgumentError("codes_per_descriptor must be in [1, 16]");
+  }
+  if (code_bits < 4 || code_bits > 24) return InvalidArgumentError("code_bits must be in [4, 24]");
+  if (min_equal_entries < 1 || min_equal_entries > 32) {
+    return InvalidArgumentError("min_equal_entries must be in [1, 32]");
+  }
+  if (max_verified < 1) return InvalidArgumentError("max_verified must be >= 1");
+  return Status::Ok();
+}
+
+LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options) : options_(options) {
+  // Fixed seeds: the codes, and so the answers, are the same in every
+  // process, which the rebuild from storage relies on.
+  std::mt19937 rng(20090);
+  std::uniform_int_distribution<int> bin(0, 127);
+  bit_pairs_.resize(static_cast<std::size_t>(options_.codes_per_descriptor));
+  for (auto& pairs : bit_pairs_) {
+    for (int b = 0; b < options_.code_bits; ++b) {
+      std::uint8_t i = static_cast<std::uint8_t>(bin(rng));
+      std::uint8_t j = static_cast<std::uint8_t>(bin(rng));
+      while (j == i) j = static_cast<std::uint8_t>(bin(rng));
+      pairs.push_back({i, j});
+    }
+  }
+  std::mt19937_64 rng64(20091);
+  for (std::uint64_t& m : sketch_multipliers_) m = rng64();
+}
+
+LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
+  // The set of (code slot, code) values of all descriptors.
+  std::vector<std::uint32_t> codes;
+  codes.reserve(static_cast<std::size_t>(descriptors.rows) * bit_pairs_.size());
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const std::uint8_t* d = descriptors.ptr<std::uint8_t>(r);
+    for (std::size_t c = 0; c < bit_pairs_.size(); ++c) {
+      std::uint32_t code = 0;
+      for (const auto& [i, j] : bit_pairs_[c]) code = (code << 1) | (d[i] > d[j] ? 1u : 0u);
+      codes.push_back(static_cast<std::uint32_t>(c << 24) | code);
+    }
+  }
+  std::sort(codes.begin(), codes.end());
+  codes.erase(std::unique(codes.begin(), codes.end()), codes.end());
+  Sketch sketch;
+  for (int k = 0; k < kSketchSize; ++k) {
+    std::uint64_t lowest = std::numeric_limits<std::uint64_t>::max();
+    for (std::uint32_t code : codes) lowest = std::min(lowest, Mix(code ^ sketch_multipliers_[k]));
+    sketch[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(lowest >> 48);
+  }
+  return sketch;
+}
+
+void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, SceneId scene) {
+  if (slot_of_.count(id) != 0) return;
+  const std::uint32_t slot = static_cast<std::uint32_t>(landmarks_.size());
+  Landmark& landmark = landmarks_.emplace_back();
+  landmark.id = id;
+  landmark.object = object;  // cv::Mat shares the descriptor bytes with the stored scene
+  landmark.scenes = {scene};
+  landmark.sketch = SketchOf(landmark.object.descriptors);
+  slot_of_.emplace(id, slot);
+  tree_.Insert(object.sift_count(), slot);
+}
+
+void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
+  const auto it = slot_of_.find(id);
+  if (it == slot_of_.end()) return;
+  std::vector<SceneId>& scenes = landmarks_[it->second].scenes;
+  const auto pos = std::lower_bound(scenes.begin(), scenes.end(), scene);
+  if (pos == scenes.end() || *pos != scene) scenes.insert(pos, scene);
+}
+
+// The landmarks of the window [lo, hi] worth verifying: most equal sketch
+// entries first, at least min_equal_entries, at most max_verified (every
+// one of the window when exhaustive).
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi) const {
+  std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
+  long in_window = 0;
+  tree_.ForEachInRange(lo, hi, [&](int, std::span<const std::uint32_t> slots) {
+    in_window += static_cast<long>(slots.size());
+    for (const std::uint32_t slot : slots) {
+      if (options_.exhaustive) {
+        scored.push_back({0, slot});
+        continue;
+      }
+      const Sketch& s = landmarks_[slot].sketch;
+      int equal = 0;
+      for (int k = 0; k < kSketchSize; ++k) equal += s[static_cast<std::size_t>(k)] == query[static_cast<std::size_t>(k)];
+      if (equal >= options_.min_equal_entries) scored.push_back({equal, slot});
+    }
+  });
+  window_objects_ += in_window;
+  if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
+    std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
+                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    scored.resize(static_cast<std::size_t>(options_.max_verified));
+  }
+  std::vector<std::uint32_t> slots;
+  slots.reserve(scored.size());
+  for (const auto& [equal, slot] : scored) slots.push_back(slot);
+  return slots;
+}
+
+std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
+                                                     const ObjectMatchOptions& matching) const {
+  ++queries_;
+  if (query.sift_count() == 0) return std::nullopt;
+  const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi);
+  verified_ += static_cast<long>(shortlist.size());
+  std::optional<LandmarkMatch> best;
+  for (const std::uint32_t slot : shortlist) {
+    const Landmark& landmark = landmarks_[slot];
+    const int n = ObjectCorrespondences(query, landmark.object, matching);
+    if (n == 0) continue;
+    if (!best || n > best->correspondences || (n == best->correspondences && landmark.id < best->id)) {
+      best = LandmarkMatch{landmark.id, n};
+    }
+  }
+  return best;
+}
+
+const std::vector<SceneId>& LandmarkIndex::ScenesOf(const LandmarkId& id) const {
+  static const std::vector<SceneId> kNone;
+  const auto it = slot_of_.find(id);
+  return it == slot_of_.end() ? kNone : landmarks_[it->second].scenes;
+}
+
+std::size_t LandmarkIndex::memory_bytes() const {
+  std::size_t bytes = landmarks_.capacity() * sizeof(Landmark);
+  for (const Landmark& l : landmarks_) {
+    // The descriptors are shared with the stored scene and counted there.
+    bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
+  }
+  return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
+         tree_.size() * sizeof(std::uint32_t) * 2;
+}
+
+LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {
+  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load()};
+}
+
+}  // namespace placerec

@@ -1,0 +1,172 @@
+// The place database and the loop-closing algorithm of Section III.B-C,
+// shared by every robot of the fleet.
+//
+//   PlaceDatabase db(PlaceDatabaseOptions{});
+//   Result<Decision> d = db.Decide(scene_description, RobotId{"alpha"}, t_seconds);
+//   ... persist *d (storage/) ...
+//   db.Apply(*d);                       // now part of the index
+//   if (!d->new_place()) Use(d->loops);
+//   Result<std::vector<Loop>> ranked = db.Query(other_description, 5);  // reads only
+//
+// Deciding and applying are separate so that a server can commit a frame's
+// decision to durable storage before the in-memory index changes, and so
+// that the index can be rebuilt at start-up by applying the stored decisions
+// again in scene order (Restore) with the same result.
+//
+// Thread-safe: Decide, Query and the accessors may run concurrently with
+// each other and with Apply (a reader-writer lock guards the index). A
+// robot's own frames must be decided and applied one after another, in
+// capture order; different robots may interleave.
+#pragma once
+
+#include <atomic>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <shared_mutex>
+#include <unordered_map>
+#include <vector>
+
+#include "core/landmark_index.h"
+#include "core/object_matcher.h"
+#include "core/place_types.h"
+#include "core/scene.h"
+#include "core/status.h"
+
+namespace placerec {
+
+struct GeometricCheckOptions {
+  bool enabled = false;  // beyond the paper; measured on and off (README "Loop closing")
+  enum class Model { kFundamental, kHomography } model = Model::kFundamental;  // epipolar by default: scenes are 3-D
+  double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
+  int min_inliers = 15;              // fewest RANSAC inliers for the loop to stand
+};
+
+struct PlaceDatabaseOptions {
+  ObjectMatchOptions matching;   // object matching (ratio test)
+  LandmarkIndexOptions index;    // the range tree of index objects
+  // Section III.B: "comparing the set of salient objects obtained in current
+  // position with those obtained in previous positions": an object is an
+  // index object when it matches an object of one of the same robot's last
+  // recent_frames frames; that earlier object becomes one too.
+  int recent_frames = 3;
+  // Step 5, "|O_c| is close to |O_m|": min(|O_c|, |O_m|) / max(...) at least this.
+  double min_object_count_ratio = 0.5;
+  // Step 5, "around 50% of O_c get matched with O_m".
+  double min_matched_fraction = 0.5;
+  // Step 5, "a big difference between t_c and t_m", seconds, same robot only:
+  // another robot's scene needs no gap.
+  double min_time_gap_s = 60.0;
+  // Scenes of M compared in step 5, those sharing the most landmarks first;
+  // bounds a frame's cost whatever the size of the database.
+  int max_candidates = 10;
+  GeometricCheckOptions geometry;
+
+  Status Validate() const;
+};
+
+// What step 5 compared, for the record and the logs.
+struct DecisionStats {
+  int index_objects = 0;      // |IO_c|
+  int landmark_matches = 0;   // index objects that matched a landmark
+  int candidates = 0;         // |M| without c
+  int compared = 0;           // candidate scenes compared in step 5
+};
+
+// The decision for one frame: everything Apply needs, and everything a
+// durable store must keep to rebuild the same index.
+struct Decision {
+  StoredScene scene;                           // c, with its new id
+  std::vector<bool> index_object;              // per object of c: in IO_c
+  std::vector<ObjectKey> promoted;             // earlier objects of the robot that became index objects now
+  // Every new index object (of c or promoted) and its landmark: itself when
+  // it founds a new one ("insert o_i into the range tree"), else the
+  // landmark it matched ("s = s u c").
+  std::vector<std::pair<ObjectKey, LandmarkId>> landmark_of;
+  std::vector<Loop> loops;                     // best score first; empty for a new place
+  DecisionStats stats;
+
+  bool new_place() const { return loops.empty(); }
+};
+
+// What the database holds.
+struct PlaceDatabaseStats {
+  std::size_t scenes = 0;
+  std::size_t objects = 0;
+  std::size_t descriptors = 0;
+  std::size_t landmarks = 0;
+  std::size_t robots = 0;
+  std::size_t memory_bytes = 0;  // descriptors, keypoints, index (approximate)
+};
+
+// The stored form of a pipeline result: its salient objects with their
+// descriptors as bytes. The id is left to the caller.
+StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, double capture_time);
+
+class PlaceDatabase {
+ public:
+  explicit PlaceDatabase(const PlaceDatabaseOptions& options);  // options must be valid
+  ~PlaceDatabase();
+  PlaceDatabase(const PlaceDatabase&) = delete;
+  PlaceDatabase& operator=(const PlaceDatabase&) = delete;
+
+  // Steps 3-5 for a new frame: picks the index objects, searches the range
+  // tree, compares the candidate scenes and says new place or loop(s). Takes
+  // a new scene id; changes nothing else. InvalidArgument for an empty robot
+  // id or a non-finite time.
+  Result<Decision> Decide(const SceneDescription& scene, const RobotId& robot,
+                          double capture_time);
+
+  // Makes a decision part of the index. Decisions of one robot must be
+  // applied in the order they were decided.
+  void Apply(const Decision& decision);
+
+  // Rebuild: the same as Apply for a decision read back from storage.
+  // Scene ids must come in increasing order; later Decide calls take ids
+  // above the largest restored.
+  void Restore(const Decision& decision) { Apply(decision); }
+
+  // The candidate places for an image, ranked by score, at most max_results;
+  // every salient object probes the range tree and no time gap applies.
+  // Writes nothing.
+  Result<std::vector<Loop>> Query(const SceneDescription& scene, int max_results) const;
+
+  // A stored scene, or nullopt.
+  std::optional<StoredScene> GetScene(SceneId id) const;
+
+  PlaceDatabaseStats stats() const;
+  const PlaceDatabaseOptions& options() const { return options_; }
+
+ private:
+  struct RobotState {
+    std::deque<SceneId> recent;  // last recent_frames scenes, oldest first
+  };
+  struct SceneEntry {
+    StoredScene scene;
+    std::vector<bool> index_object;  // per object: an index object
+  };
+
+  const StoredObject* FindObject(const ObjectKey& key) const;
+  bool IsIndexObject(const ObjectKey& key) const;
+  void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
+  std::optional<LandmarkId> LandmarkFor(const StoredObject& object, const std::vector<ObjectKey>& partners,
+                                        const std::map<ObjectKey, LandmarkId>& pending) const;
+  std::map<SceneId, int> CandidateScenes(Decision& decision,
+                                         const std::vector<std::vector<ObjectKey>>& partners) const;
+  bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
+  std::vector<Loop> CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
+                                      bool apply_time_gap, DecisionStats& stats) const;
+  std::optional<Loop> CompareScenes(const StoredScene& c, const StoredScene& m) const;
+  bool PassesGeometry(const SceneMatch& match) const;
+
+  const PlaceDatabaseOptions options_;
+  mutable std::shared_mutex mutex_;
+  std::unordered_map<SceneId, SceneEntry, SceneIdHash> scenes_;        // guarded by mutex_
+  std::unordered_map<std::string, RobotState> robots_;                 // guarded by mutex_
+  std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_
+  LandmarkIndex landmarks_;                                            // guarded by mutex_
+  std::atomic<std::int64_t> next_scene_id_{1};
+};
+
+}  // namespace placerec

@@ -1,0 +1,191 @@
+// Loop-detection accuracy on hand-made detections whose figures are worked
+// out in the comments, and on the real castle-P30 ground truth.
+#include "core/evaluation.h"
+
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/test_data.h"
+
+namespace placerec {
+namespace {
+
+using ::testing::HasSubstr;
+
+SequenceFrame Frame(int index, const char* robot, double time) {
+  return SequenceFrame{index, std::to_string(index) + ".jpg", RobotId{robot}, time};
+}
+
+// Six frames, min gap 60 s:
+//   0 a t=0   1 a t=10   2 a t=100   3 b t=105   4 a t=200   5 a t=210
+// GT pairs (0,1) (0,2) (2,3) (0,4) (1,4); ambiguous (3,5).
+// Loop pairs: (0,2) 100 s, (2,3) other robot (5 s is enough), (0,4) 200 s,
+// (1,4) 190 s; not (0,1): same robot 10 s apart. Loop frames: 2, 3, 4.
+class EvaluationTest : public ::testing::Test {
+ protected:
+  std::vector<SequenceFrame> frames_ = {Frame(0, "a", 0),   Frame(1, "a", 10),  Frame(2, "a", 100),
+                                        Frame(3, "b", 105), Frame(4, "a", 200), Frame(5, "a", 210)};
+  GroundTruth truth_{PairSet{{0, 1}, {0, 2}, {2, 3}, {0, 4}, {1, 4}}, PairSet{{3, 5}}};
+  LoopEvaluator eval_{frames_, truth_, 60.0};
+  // Best score first:      true            true            ignored         false
+  std::vector<Detection> detections_ = {{2, 0, 0.9}, {3, 2, 0.8}, {5, 3, 0.7}, {5, 1, 0.6},
+                                        // true            true, but (0,1) is no loop
+                                        {4, 1, 0.5}, {1, 0, 0.4}};
+};
+
+TEST_F(EvaluationTest, LoopPairsFollowTheDataReadme) {
+  EXPECT_EQ(eval_.loop_pairs(), (PairSet{{0, 2}, {2, 3}, {0, 4}, {1, 4}}));
+}
+
+TEST_F(EvaluationTest, AllDetectionsCountedWhenNoThresholdIsGiven) {
+  const LoopMetrics m = eval_.Evaluate(detections_);
+  EXPECT_EQ(m.detections, 6);
+  EXPECT_EQ(m.true_detections, 4);
+  EXPECT_EQ(m.false_detections, 1);
+  EXPECT_EQ(m.ignored_detections, 1);
+  EXPECT_DOUBLE_EQ(m.precision, 4.0 / 5.0);  // the ignored one is in neither count
+  EXPECT_EQ(m.loop_frames, 3);
+  EXPECT_EQ(m.loop_frames_detected, 3);  // 2 by (2,0), 3 by (3,2), 4 by (4,1)
+  EXPECT_DOUBLE_EQ(m.recall, 1.0);
+  EXPECT_EQ(m.loop_pairs, 4);
+  EXPECT_EQ(m.loop_pairs_detected, 3);  // (0,4) never reported
+  EXPECT_DOUBLE_EQ(m.pair_recall, 0.75);
+}
+
+TEST_F(EvaluationTest, ThresholdKeepsScoresAtOrAboveIt) {
+  const LoopMetrics m = eval_.Evaluate(detections_, 0.7);  // the first three
+  EXPECT_EQ(m.detections, 3);
+  EXPECT_EQ(m.true_detections, 2);
+  EXPECT_EQ(m.false_detections, 0);
+  EXPECT_EQ(m.ignored_detections, 1);
+  EXPECT_DOUBLE_EQ(m.precision, 1.0);
+  EXPECT_DOUBLE_EQ(m.recall, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(m.pair_recall, 2.0 / 4.0);
+}
+
+TEST_F(EvaluationTest, RecallAtFullPrecisionSweepsEveryScore) {
+  // 0.9: recall 1/3; 0.8: 2/3; 0.7 adds an ignored one: still 2/3 at
+  // precision 1 (the lower threshold is reported); 0.6 adds a false one, and
+  // every lower threshold keeps it.
+  const FullPrecisionPoint p = eval_.RecallAtFullPrecision(detections_);
+  EXPECT_TRUE(p.reached);
+  EXPECT_DOUBLE_EQ(p.threshold, 0.7);
+  EXPECT_DOUBLE_EQ(p.recall, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(p.pair_recall, 0.5);
+}
+
+TEST_F(EvaluationTest, RecallAtFullPrecisionDoesNotDependOnInputOrder) {
+  std::vector<Detection> reversed(detections_.rbegin(), detections_.rend());
+  const FullPrecisionPoint p = eval_.RecallAtFullPrecision(reversed);
+  EXPECT_DOUBLE_EQ(p.threshold, 0.7);
+  EXPECT_DOUBLE_EQ(p.recall, 2.0 / 3.0);
+}
+
+TEST_F(EvaluationTest, AFalseDetectionAtTheTopScoreLeavesNoFullPrecisionThreshold) {
+  // (2,0) and the false (5,1) tie at the top: any threshold counts both.
+  const std::vector<Detection> d = {{2, 0, 0.9}, {5, 1, 0.9}, {3, 2, 0.8}};
+  const FullPrecisionPoint p = eval_.RecallAtFullPrecision(d);
+  EXPECT_FALSE(p.reached);
+  EXPECT_DOUBLE_EQ(p.recall, 0.0);
+}
+
+TEST_F(EvaluationTest, NoDetectionsMeansPrecisionOneAndRecallZero) {
+  const LoopMetrics m = eval_.Evaluate({});
+  EXPECT_EQ(m.detections, 0);
+  EXPECT_DOUBLE_EQ(m.precision, 1.0);
+  EXPECT_DOUBLE_EQ(m.recall, 0.0);
+  EXPECT_DOUBLE_EQ(m.pair_recall, 0.0);
+  EXPECT_FALSE(eval_.RecallAtFullPrecision({}).reached);
+}
+
+TEST_F(EvaluationTest, IgnoredDetectionsAloneKeepPrecisionOne) {
+  const std::vector<Detection> d = {{5, 3, 0.5}};
+  const LoopMetrics m = eval_.Evaluate(d);
+  EXPECT_EQ(m.ignored_detections, 1);
+  EXPECT_DOUBLE_EQ(m.precision, 1.0);
+  const FullPrecisionPoint p = eval_.RecallAtFullPrecision(d);
+  EXPECT_TRUE(p.reached);
+  EXPECT_DOUBLE_EQ(p.recall, 0.0);
+}
+
+TEST_F(EvaluationTest, RepeatedDetectionsOfOneFrameCountOnceForRecall) {
+  // Frame 4 matches both 0 and 1: two true detections, one loop frame.
+  const std::vector<Detection> d = {{4, 0, 0.6}, {4, 1, 0.5}};
+  const LoopMetrics m = eval_.Evaluate(d);
+  EXPECT_EQ(m.true_detections, 2);
+  EXPECT_EQ(m.loop_frames_detected, 1);
+  EXPECT_DOUBLE_EQ(m.recall, 1.0 / 3.0);
+  EXPECT_EQ(m.loop_pairs_detected, 2);
+}
+
+TEST(Classify, UsesEitherOrderAndGtWinsOverAmbiguous) {
+  const GroundTruth truth{PairSet{{1, 4}, {2, 3}}, PairSet{{2, 3}, {0, 5}}};
+  EXPECT_EQ(Classify({4, 1, 0.5}, truth), DetectionOutcome::kTrue);
+  EXPECT_EQ(Classify({1, 4, 0.5}, truth), DetectionOutcome::kTrue);
+  EXPECT_EQ(Classify({3, 2, 0.5}, truth), DetectionOutcome::kTrue);  // in both files
+  EXPECT_EQ(Classify({5, 0, 0.5}, truth), DetectionOutcome::kIgnored);
+  EXPECT_EQ(Classify({5, 1, 0.5}, truth), DetectionOutcome::kFalse);
+}
+
+TEST(IsLoopPair, AnotherRobotNeedsNoGapTheSameRobotDoes) {
+  const SequenceFrame m = Frame(0, "alpha", 100);
+  EXPECT_TRUE(IsLoopPair(m, Frame(1, "bravo", 100), 60));   // simultaneous, other robot
+  EXPECT_TRUE(IsLoopPair(m, Frame(1, "bravo", 50), 60));    // even earlier in time
+  EXPECT_FALSE(IsLoopPair(m, Frame(1, "alpha", 159), 60));
+  EXPECT_TRUE(IsLoopPair(m, Frame(1, "alpha", 160), 60));   // the gap is inclusive
+  EXPECT_TRUE(IsLoopPair(m, Frame(1, "alpha", 40), 60));    // |t_q - t_m|
+  EXPECT_FALSE(IsLoopPair(Frame(1, "alpha", 0), Frame(1, "bravo", 0), 60));  // m must be earlier
+  EXPECT_FALSE(IsLoopPair(Frame(2, "alpha", 0), Frame(1, "bravo", 0), 60));
+}
+
+TEST(LoopEvaluator, CrossRobotGtPairsAreLoopsAtAnyTimeGap) {
+  // Two robots at the same spot 5 s apart, and robot a's own revisit 30 s on.
+  const std::vector<SequenceFrame> frames = {Frame(0, "a", 0), Frame(1, "b", 5), Frame(2, "a", 30)};
+  const GroundTruth truth{PairSet{{0, 1}, {0, 2}, {1, 2}}, {}};
+  LoopEvaluator eval(frames, truth, 60.0);
+  EXPECT_EQ(eval.loop_pairs(), (PairSet{{0, 1}, {1, 2}}));  // not (0,2): a, 30 s
+  const std::vector<Detection> d = {{1, 0, 0.5}, {2, 0, 0.4}};
+  const LoopMetrics m = eval.Evaluate(d);
+  EXPECT_EQ(m.true_detections, 2);
+  EXPECT_EQ(m.loop_frames, 2);           // frames 1 and 2
+  EXPECT_EQ(m.loop_frames_detected, 2);  // frame 2's true (0,2) counts: a true detection
+  EXPECT_EQ(m.loop_pairs_detected, 1);   // but (0,2) is no loop pair
+}
+
+TEST(LoopEvaluator, PairsOfUnknownFramesAreNoLoopsAndAreReported) {
+  const std::vector<SequenceFrame> frames = {Frame(0, "a", 0), Frame(1, "a", 100)};
+  LoopEvaluator eval(frames, GroundTruth{PairSet{{0, 1}, {1, 7}}, {}}, 60.0);
+  EXPECT_EQ(eval.loop_pairs(), (PairSet{{0, 1}}));
+  EXPECT_TRUE(CheckPairsInSequence(PairSet{{0, 1}}, frames).ok());
+  const Status s = CheckPairsInSequence(PairSet{{0, 1}, {1, 7}}, frames);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("frame 7 is not in the sequence"));
+}
+
+TEST(LoopEvaluatorOnData, CastleGroundTruthHasLoopsAfterTheMinuteGap) {
+  PLACEREC_REQUIRE_DATA();
+  const std::string dir = *testing::DataRoot() + "/strecha-768/castle-P30";
+  Result<std::vector<SequenceFrame>> frames = ReadSequence(dir + "/sequence.txt");
+  Result<PairSet> gt = ReadPairs(dir + "/gt_pairs.txt");
+  Result<PairSet> ambiguous = ReadPairs(dir + "/ambiguous_pairs.txt");
+  ASSERT_TRUE(frames.ok() && gt.ok() && ambiguous.ok());
+  EXPECT_TRUE(CheckPairsInSequence(*gt, *frames).ok());
+  EXPECT_TRUE(CheckPairsInSequence(*ambiguous, *frames).ok());
+  LoopEvaluator eval(*frames, GroundTruth{*gt, *ambiguous}, 60.0);
+  // 10 s between photos: a loop pair is at least 6 frames apart.
+  ASSERT_FALSE(eval.loop_pairs().empty());
+  for (const auto& [m, q] : eval.loop_pairs()) EXPECT_GE(q - m, 6);
+  // Detecting exactly the loop pairs is perfect.
+  std::vector<Detection> perfect;
+  for (const auto& [m, q] : eval.loop_pairs()) perfect.push_back({q, m, 1.0});
+  const LoopMetrics metrics = eval.Evaluate(perfect);
+  EXPECT_DOUBLE_EQ(metrics.precision, 1.0);
+  EXPECT_DOUBLE_EQ(metrics.recall, 1.0);
+  EXPECT_DOUBLE_EQ(metrics.pair_recall, 1.0);
+}
+
+}  // namespace
+}  // namespace placerec
