@@ -1,6 +1,7 @@
 # Shared by the placerec CLI and the offline benchmarks: flags and drawing.
 add_library(placerec_cli_support STATIC
   pipeline_flags.cc
+  database_flags.cc
   overlay.cc
   json_writer.cc
 )

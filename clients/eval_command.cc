@@ -26,6 +26,7 @@
 
 #include "clients/commands.h"
 #include "clients/json_writer.h"
+#include "clients/database_flags.h"
 #include "clients/pipeline_flags.h"
 #include "clients/progress_bar.h"
 #include "core/evaluation.h"
@@ -49,7 +50,7 @@ struct EvalArgs {
   std::string detections;
   bool json = false;
   std::string baseline;
-  double min_gap = PlaceDatabaseOptions{}.min_time_gap_s;
+  DatabaseFlags database;
   std::string fig6;
   std::vector<int> sizes = {10, 20, 40, 60, 80, 100, 120, 140, 160};  // the paper's 60..160 and below
   PipelineFlags pipeline;
@@ -140,15 +141,11 @@ Status FrameError(const SequenceFrame& frame, const Status& status) {
                 "frame " + std::to_string(frame.index) + " (" + frame.path + "): " + status.message());
 }
 
-PlaceDatabaseOptions DatabaseOptions(const EvalArgs& args) {
-  PlaceDatabaseOptions options;
-  options.min_time_gap_s = args.min_gap;
-  return options;
-}
+PlaceDatabaseOptions DatabaseOptions(const EvalArgs& args) { return args.database.options; }
 
 SiftDatabaseOptions BaselineOptions(const EvalArgs& args) {
   SiftDatabaseOptions options;
-  options.min_time_gap_s = args.min_gap;  // the same loop rule for both
+  options.min_time_gap_s = args.database.options.min_time_gap_s;  // the same loop rule for both
   options.max_results = kQueryResults;
   return options;
 }
@@ -349,7 +346,7 @@ void PrintJson(const EvalArgs& args, const Inputs& in, const std::vector<MethodR
   json.Key("sequence").String(args.sequence);
   json.Key("frames").Integer(static_cast<long long>(in.frames.size()));
   json.Key("robots").Integer(static_cast<long long>(RobotCount(in.frames)));
-  json.Key("min_gap_s").Number(args.min_gap);
+  json.Key("min_gap_s").Number(args.database.options.min_time_gap_s);
   json.Key("gt").String(in.gt_file).Key("ignore").String(in.ignore_file);
   json.Key("ours");
   WriteMethodJson(json, runs[0], scores[0]);
@@ -400,10 +397,10 @@ void PrintAccuracy(const std::vector<MethodRun>& runs, const std::vector<std::op
 void PrintText(const EvalArgs& args, const Inputs& in, const std::vector<MethodRun>& runs,
                const std::vector<std::optional<Scored>>& scores) {
   std::printf("%s: %zu frames, %zu robot(s), min gap %g s\n", args.sequence.c_str(), in.frames.size(),
-              RobotCount(in.frames), args.min_gap);
+              RobotCount(in.frames), args.database.options.min_time_gap_s);
   if (in.truth) {
     std::printf("ground truth: %s (%zu pairs, %zu of them loops)\n", in.gt_file.c_str(),
-                in.truth->loops.size(), LoopEvaluator(in.frames, *in.truth, args.min_gap).loop_pairs().size());
+                in.truth->loops.size(), LoopEvaluator(in.frames, *in.truth, args.database.options.min_time_gap_s).loop_pairs().size());
     if (!in.ignore_file.empty()) {
       std::printf("ignored:      %s (%zu pairs)\n", in.ignore_file.c_str(), in.truth->ignored.size());
     }
@@ -468,7 +465,7 @@ int RunSequence(const EvalArgs& args, const Inputs& in) {
   bar.Finish();
   const std::vector<MethodRun> runs = runner.Finish();
   std::vector<std::optional<Scored>> scores;
-  for (const MethodRun& run : runs) scores.push_back(Score(in, run, args.min_gap));
+  for (const MethodRun& run : runs) scores.push_back(Score(in, run, args.database.options.min_time_gap_s));
   if (!args.detections.empty()) {
     if (Status s = WriteDetections(args.detections, detections_out, runs[0].detections); !s.ok()) {
       return Fail(s.message());
@@ -889,8 +886,8 @@ int RunEval(EvalArgs& args) {
     std::cerr << "placerec eval: " << s.message() << "\n";
     return kExitUsage;
   }
-  if (Status s = DatabaseOptions(args).Validate(); !s.ok()) {
-    std::cerr << "placerec eval: --min-gap: " << s.message() << "\n";
+  if (Status s = args.database.Resolve(); !s.ok()) {
+    std::cerr << "placerec eval: " << s.message() << "\n";
     return kExitUsage;
   }
   Result<Inputs> in = LoadInputs(args);
@@ -914,9 +911,6 @@ void AddEvalCommand(CLI::App& app, int& exit_code) {
   command->add_flag("--json", args->json, "print one JSON object instead of text");
   command->add_option("--baseline", args->baseline, "also run the full-SIFT database (sift-db) on the same frames")
       ->check(CLI::IsMember({kBaselineSiftDb}));
-  command->add_option("--min-gap", args->min_gap,
-                      "seconds between a robot's own frames for a loop, in the database and in scoring")
-      ->capture_default_str();
   CLI::Option* fig6 = command->add_option(
       "--fig6", args->fig6, "measure query time against database size instead: write PREFIX.csv and PREFIX.png");
   command->add_option("--sizes", args->sizes, "database sizes (frames) for --fig6")
@@ -926,6 +920,7 @@ void AddEvalCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   fig6->excludes(detections);
   args->pipeline.Register(*command);
+  args->database.Register(*command);
   command->callback([args, &exit_code] { exit_code = RunEval(*args); });
 }
 

@@ -39,8 +39,12 @@
 namespace placerec {
 
 struct LandmarkIndexOptions {
-  // The paper's example window: 30 features -> 20..40, i.e. +-1/3 of the count.
-  double count_window = 1.0 / 3.0;
+  // The window is +-this fraction of the query's SIFT count. The paper's
+  // example, 30 features -> 20..40, is 1/3; our objects' counts vary more
+  // between views (segmentation boundaries move), and at 1/3 castle-P30's
+  // loop (frames 28-29 back to 1-2) is not found. 0.7 closes it and gives
+  // the best recall on tour with no false loop (README "Loop closing").
+  double count_window = 0.7;
   // Codes per descriptor (each from its own set of bin pairs): more codes,
   // more chances for two matching descriptors to share one.
   int codes_per_descriptor = 4;

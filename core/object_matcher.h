@@ -31,10 +31,12 @@ struct ObjectMatchOptions {
   // Keep only correspondences that are each other's nearest neighbour in
   // both directions as well (measured off by default: README "Matching").
   bool mutual = false;
-  // Fewest correspondences for two objects to match.
-  int min_correspondences = 5;
+  // Fewest correspondences for two objects to match. With max_distance
+  // cutting chance matches, 3 is enough (chosen on castle-P30 and tour with
+  // placerec eval: 5 found no loop at all; README "Loop closing").
+  int min_correspondences = 3;
   // Fewest correspondences as a fraction of the smaller object's descriptors.
-  double min_fraction = 0.1;
+  double min_fraction = 0.02;
 
   Status Validate() const;
 };

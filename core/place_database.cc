@@ -131,7 +131,13 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   std::map<SceneId, int> votes;
   const StoredScene& c = decision.scene;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
-    if (!decision.index_object[i]) continue;
+    if (!decision.index_object[i]) {
+      if (!options_.probe_with_all_objects) continue;
+      if (const std::optional<LandmarkMatch> m = landmarks_.FindBest(c.objects[i], options_.matching)) {
+        for (const SceneId s : landmarks_.ScenesOf(m->id)) ++votes[s];
+      }
+      continue;
+    }
     ++decision.stats.index_objects;
     const ObjectKey key{c.id, static_cast<int>(i)};
     const std::optional<LandmarkId> id = LandmarkFor(c.objects[i], partners[i], pending);
@@ -147,20 +153,20 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   return votes;
 }
 
-bool PlaceDatabase::PassesGeometry(const SceneMatch& match) const {
+int PlaceDatabase::GeometricInliers(const SceneMatch& match) const {
   const GeometricCheckOptions& g = options_.geometry;
-  if (static_cast<int>(match.points_query.size()) < g.min_inliers) return false;
+  if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
   try {
     cv::Mat mask;
-    if (g.model == GeometricCheckOptions::Model::kHomography) {
-      cv::findHomography(match.points_query, match.points_other, cv::RANSAC, g.ransac_threshold_px, mask);
-    } else {
-      cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC,
-                             g.ransac_threshold_px, 0.99, mask);
-    }
-    return !mask.empty() && cv::countNonZero(mask) >= g.min_inliers;
+    const cv::Mat model =
+        g.model == GeometricCheckOptions::Model::kHomography
+            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, g.ransac_threshold_px, mask)
+            : cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC,
+                                     g.ransac_threshold_px, 0.99, mask);
+    // When RANSAC finds no model OpenCV leaves the mask unwritten: count nothing then.
+    return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
   } catch (const cv::Exception&) {
-    return false;  // degenerate point sets: no geometry to confirm the loop
+    return 0;  // degenerate point sets: no geometry to confirm the loop
   }
 }
 
@@ -178,8 +184,9 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const StoredScene& c, const Sto
   if (matched < options_.min_matched_fraction) return std::nullopt;
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
-    if (!PassesGeometry(match)) return std::nullopt;
-    loop.inliers = static_cast<int>(match.points_query.size());
+    const int inliers = GeometricInliers(match);
+    if (inliers < options_.geometry.min_inliers) return std::nullopt;
+    loop.inliers = inliers;
   }
   return loop;
 }

@@ -37,10 +37,12 @@
 namespace placerec {
 
 struct GeometricCheckOptions {
-  bool enabled = false;  // beyond the paper; measured on and off (README "Loop closing")
+  // Beyond the paper; on by default: it removed every false loop that the
+  // looser step-5 thresholds below let through on tour (README "Loop closing").
+  bool enabled = true;
   enum class Model { kFundamental, kHomography } model = Model::kFundamental;  // epipolar by default: scenes are 3-D
   double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
-  int min_inliers = 15;              // fewest RANSAC inliers for the loop to stand
+  int min_inliers = 20;              // fewest RANSAC inliers for the loop to stand (15 let one false loop through on tour)
 };
 
 struct PlaceDatabaseOptions {
@@ -50,17 +52,28 @@ struct PlaceDatabaseOptions {
   // position with those obtained in previous positions": an object is an
   // index object when it matches an object of one of the same robot's last
   // recent_frames frames; that earlier object becomes one too.
-  int recent_frames = 3;
-  // Step 5, "|O_c| is close to |O_m|": min(|O_c|, |O_m|) / max(...) at least this.
-  double min_object_count_ratio = 0.5;
-  // Step 5, "around 50% of O_c get matched with O_m".
-  double min_matched_fraction = 0.5;
+  // 5 (measured against 3 on tour: more index objects, recall 0.37 -> 0.44).
+  int recent_frames = 5;
+  // Step 5, "|O_c| is close to |O_m|": min(|O_c|, |O_m|) / max(...) at least
+  // this (0.5 found no loop on castle-P30: our object counts vary more
+  // between views than the paper's).
+  double min_object_count_ratio = 0.3;
+  // Step 5, "around 50% of O_c get matched with O_m". Our salient objects are
+  // less repeatable between views than the paper's (about 20% of the
+  // true correspondences have both ends kept), so 50% detects nothing;
+  // 0.1 with the geometric check detects most (README "Loop closing").
+  double min_matched_fraction = 0.1;
   // Step 5, "a big difference between t_c and t_m", seconds, same robot only:
   // another robot's scene needs no gap.
   double min_time_gap_s = 60.0;
   // Scenes of M compared in step 5, those sharing the most landmarks first;
   // bounds a frame's cost whatever the size of the database.
-  int max_candidates = 10;
+  int max_candidates = 30;
+  // Step 4 searches the range tree with the index objects IO_c only; with
+  // this, the other salient objects of c search it too (without being
+  // inserted), so a revisited place is found even when the frame's own
+  // index objects were not re-observed (README "Loop closing").
+  bool probe_with_all_objects = true;
   GeometricCheckOptions geometry;
 
   Status Validate() const;
@@ -158,7 +171,7 @@ class PlaceDatabase {
   std::vector<Loop> CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
                                       bool apply_time_gap, DecisionStats& stats) const;
   std::optional<Loop> CompareScenes(const StoredScene& c, const StoredScene& m) const;
-  bool PassesGeometry(const SceneMatch& match) const;
+  int GeometricInliers(const SceneMatch& match) const;
 
   const PlaceDatabaseOptions options_;
   mutable std::shared_mutex mutex_;

@@ -1,0 +1,79 @@
+// Loop closing on the shared Strecha sequences, through the real pipeline
+// and place database with their default options: castle-P30's loop is
+// closed (the last frames back to the first ones) with no false loop, and
+// fountain-P11 (one arc, no revisit) reports no false loop.
+#include <map>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/evaluation.h"
+#include "core/pipeline.h"
+#include "core/place_database.h"
+#include "core/sequence.h"
+#include "tests/test_data.h"
+
+namespace placerec {
+namespace {
+
+struct SequenceRun {
+  std::vector<SequenceFrame> frames;
+  GroundTruth truth;
+  std::vector<Detection> detections;
+};
+
+SequenceRun RunSequence(const std::string& name) {
+  SequenceRun run;
+  const std::string dir = *testing::DataRoot() + "/strecha-768/" + name;
+  Result<std::vector<SequenceFrame>> frames = ReadSequence(dir + "/sequence.txt");
+  Result<PairSet> gt = ReadPairs(dir + "/gt_pairs.txt");
+  Result<PairSet> ambiguous = ReadPairs(dir + "/ambiguous_pairs.txt");
+  EXPECT_TRUE(frames.ok() && gt.ok() && ambiguous.ok());
+  if (!frames.ok() || !gt.ok() || !ambiguous.ok()) return run;
+  run.frames = *frames;
+  run.truth = GroundTruth{*gt, *ambiguous};
+  Pipeline pipeline(PipelineOptions{});
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  std::map<std::int64_t, int> frame_of_scene;
+  for (const SequenceFrame& frame : run.frames) {
+    Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(frame.path));
+    EXPECT_TRUE(scene.ok()) << frame.path;
+    if (!scene.ok()) continue;
+    Result<Decision> decision = db.Decide(*scene, frame.robot, frame.time);
+    EXPECT_TRUE(decision.ok());
+    if (!decision.ok()) continue;
+    db.Apply(*decision);
+    frame_of_scene[decision->scene.id.value] = frame.index;
+    for (const Loop& loop : decision->loops) {
+      run.detections.push_back(Detection{frame.index, frame_of_scene.at(loop.scene.value), loop.score});
+    }
+  }
+  return run;
+}
+
+void ExpectNoFalseLoop(const SequenceRun& run) {
+  for (const Detection& d : run.detections) {
+    EXPECT_NE(Classify(d, run.truth), DetectionOutcome::kFalse)
+        << "false loop " << d.query_index << " -> " << d.matched_index << " (score " << d.score << ")";
+  }
+}
+
+TEST(LoopClosing, CastleLoopIsClosedWithNoFalseLoop) {
+  PLACEREC_REQUIRE_DATA();
+  const SequenceRun run = RunSequence("castle-P30");
+  ExpectNoFalseLoop(run);
+  bool closed = false;
+  for (const Detection& d : run.detections) {
+    closed |= d.query_index >= 25 && d.matched_index <= 9 &&
+              Classify(d, run.truth) == DetectionOutcome::kTrue;
+  }
+  EXPECT_TRUE(closed) << "no loop from frames 25-29 back to frames 0-9";
+}
+
+TEST(LoopClosing, FountainHasNoFalseLoop) {
+  PLACEREC_REQUIRE_DATA();
+  ExpectNoFalseLoop(RunSequence("fountain-P11"));
+}
+
+}  // namespace
+}  // namespace placerec
