@@ -71,6 +71,7 @@ cv::Mat AsContinuousFloat(const cv::Mat& descriptors) {
 Status SiftDatabaseOptions::Validate() const {
   // Written as !(in range) so that NaN fails too.
   if (!(ratio > 0.0 && ratio <= 1.0)) return InvalidArgumentError("ratio must be in (0, 1]");
+  if (neighbours < 2) return InvalidArgumentError("neighbours must be >= 2");
   if (kd_trees < 1) return InvalidArgumentError("kd_trees must be >= 1");
   if (checks < 1) return InvalidArgumentError("checks must be >= 1");
   if (!(min_matched_fraction >= 0.0 && min_matched_fraction <= 1.0)) {
@@ -145,20 +146,28 @@ void SiftDatabase::Impl::EnsureIndex() {
 }
 
 std::vector<int> SiftDatabase::Impl::CountVotes(const cv::Mat& query) {
+  const int k = std::min(options.ratio_across_scenes ? options.neighbours : 2, descriptors.rows);
   cv::Mat indices, dists;
-  index.knnSearch(query, indices, dists, 2, cv::flann::SearchParams(options.checks));
+  index.knnSearch(query, indices, dists, k, cv::flann::SearchParams(options.checks));
   // FLANN's L2 is the squared distance (flann/dist.h omits the root), so
   // Lowe's d1 < ratio * d2 becomes d1^2 < ratio^2 * d2^2.
   const float ratio_sq = static_cast<float>(options.ratio * options.ratio);
   std::vector<int> votes(slots.size(), 0);
   for (int r = 0; r < indices.rows; ++r) {
     const int nearest = indices.at<int>(r, 0);
-    const int second = indices.at<int>(r, 1);
     // FLANN leaves -1 when it did not find enough neighbours.
-    if (nearest < 0 || second < 0 || nearest >= indexed_rows) continue;
-    if (dists.at<float>(r, 0) < ratio_sq * dists.at<float>(r, 1)) {
-      ++votes[static_cast<std::size_t>(row_to_slot[static_cast<std::size_t>(nearest)])];
+    if (nearest < 0 || nearest >= indexed_rows) continue;
+    const int slot = row_to_slot[static_cast<std::size_t>(nearest)];
+    // The second neighbour: the next one, or with ratio_across_scenes the
+    // nearest from another scene (the farthest found when all k share it).
+    float second = -1.0f;
+    for (int j = 1; j < k; ++j) {
+      const int row = indices.at<int>(r, j);
+      if (row < 0 || row >= indexed_rows) break;
+      second = dists.at<float>(r, j);
+      if (!options.ratio_across_scenes || row_to_slot[static_cast<std::size_t>(row)] != slot) break;
     }
+    if (second >= 0.0f && dists.at<float>(r, 0) < ratio_sq * second) ++votes[static_cast<std::size_t>(slot)];
   }
   return votes;
 }

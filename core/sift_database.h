@@ -21,6 +21,13 @@ namespace placerec {
 
 struct SiftDatabaseOptions {
   double ratio = 0.8;           // Lowe's ratio test on the two nearest stored descriptors
+  // Take the second neighbour of the ratio test from another scene than the
+  // nearest: when a place is stored several times its two nearest
+  // descriptors are often the same point in two frames, which the plain
+  // test rejects (on castle-P30 and Herz-Jesus-P25 the figures are the same
+  // either way; it matters as the database grows).
+  bool ratio_across_scenes = true;
+  int neighbours = 8;           // neighbours searched for that second one
   int kd_trees = 4;             // FLANN randomised kd-trees
   int checks = 64;              // FLANN leaves visited per query descriptor
   // A stored scene is a candidate when this fraction of the query's
