@@ -12,6 +12,7 @@ add_executable(placerec
   placerec_main.cc
   segment_command.cc
   eval_command.cc
+  fig6_plot.cc
   progress_bar.cc
 )
 target_link_libraries(placerec PRIVATE placerec_cli_support spdlog::spdlog)

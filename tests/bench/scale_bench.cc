@@ -41,6 +41,7 @@
 
 #include "core/image_decode.h"
 #include "core/landmark_index.h"
+#include "core/object_matcher.h"
 #include "core/pipeline.h"
 #include "core/place_database.h"
 #include "core/place_types.h"
@@ -96,8 +97,13 @@ std::size_t ProcStatusBytes(const char* field) {
 }
 std::size_t RssBytes() { return ProcStatusBytes("VmRSS"); }
 std::size_t PeakRssBytes() { return ProcStatusBytes("VmHWM"); }
-// Resets VmHWM to the current RSS (Linux >= 4.0); false if not allowed.
+// The process's peak over resets of VmHWM.
+std::size_t g_peak_before_reset = 0;
+std::size_t OverallPeakRssBytes() { return std::max(g_peak_before_reset, PeakRssBytes()); }
+// Resets VmHWM to the current RSS (Linux >= 4.0), so that a phase's own peak
+// can be read; false if not allowed.
 bool ResetPeakRss() {
+  g_peak_before_reset = std::max(g_peak_before_reset, PeakRssBytes());
   std::ofstream out("/proc/self/clear_refs");
   out << "5";
   out.flush();
@@ -316,6 +322,7 @@ struct Row {
   double ours_fill_s = 0;
   // breakdown of ours (shadow index)
   double sketch_and_verify_ms = std::nan("");  // sum of FindBest over the query's objects (median)
+  double verify_ms = std::nan("");             // of which ratio-test verification (estimate, median)
   double to_stored_ms = std::nan("");          // ToStoredScene of the query (median)
   double window_per_probe = std::nan("");
   double verified_per_probe = std::nan("");
@@ -493,9 +500,14 @@ Measure QueryOurs(const PlaceDatabase& db, const QuerySet& q, int photos) {
 // LandmarkIndex filled with the same landmarks in the same order (the
 // database's own index is private): the sketch shortlist plus the ratio-test
 // verification of every query object, and the number of scenes voted for.
-void Breakdown(const LandmarkIndex& shadow, const PlaceDatabaseOptions& options, const QuerySet& q,
-               Row& row) {
-  std::vector<double> to_stored, probes;
+//
+// The verification share is estimated from outside: for each query object,
+// one ObjectCorrespondences against the landmark it matched, timed, times
+// the number of landmarks FindBest verified for it (they are of similar
+// size: the same SIFT-count window).
+void Breakdown(const PlaceDatabase& db, const LandmarkIndex& shadow, const PlaceDatabaseOptions& options,
+               const QuerySet& q, Row& row) {
+  std::vector<double> to_stored, probes, verify;
   double candidates = 0;
   const LandmarkIndex::ProbeCounts before = shadow.probe_counts();
   for (const SceneDescription& d : q.matched) {
@@ -503,8 +515,13 @@ void Breakdown(const LandmarkIndex& shadow, const PlaceDatabaseOptions& options,
     const StoredScene c = ToStoredScene(d, RobotId{}, 0.0);
     const auto b = Clock::now();
     std::map<SceneId, int> votes;
+    std::vector<std::optional<LandmarkMatch>> matches;
+    std::vector<long> verified;
     for (const StoredObject& object : c.objects) {
+      const long v0 = shadow.probe_counts().verified;
       const std::optional<LandmarkMatch> match = shadow.FindBest(object, options.matching);
+      verified.push_back(shadow.probe_counts().verified - v0);
+      matches.push_back(match);
       if (!match) continue;
       for (const SceneId s : shadow.ScenesOf(match->id)) ++votes[s];
     }
@@ -512,7 +529,19 @@ void Breakdown(const LandmarkIndex& shadow, const PlaceDatabaseOptions& options,
     to_stored.push_back(Ms(a, b));
     probes.push_back(Ms(b, e));
     candidates += static_cast<double>(votes.size());
+    double verify_ms = 0;
+    for (std::size_t k = 0; k < c.objects.size(); ++k) {
+      if (!matches[k] || verified[k] == 0) continue;
+      const std::optional<StoredScene> founder_scene = db.GetScene(matches[k]->id.scene);
+      if (!founder_scene) continue;
+      const StoredObject& founder = founder_scene->objects[static_cast<std::size_t>(matches[k]->id.index)];
+      const auto v = Clock::now();
+      (void)ObjectCorrespondences(c.objects[k], founder, options.matching);
+      verify_ms += Ms(v, Clock::now()) * static_cast<double>(verified[k]);
+    }
+    verify.push_back(verify_ms);
   }
+  row.verify_ms = Median(verify);
   const LandmarkIndex::ProbeCounts after = shadow.probe_counts();
   const double n = static_cast<double>(std::max(1L, after.queries - before.queries));
   row.to_stored_ms = Median(to_stored);
@@ -581,7 +610,7 @@ int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const Query
     // One untimed warm-up query (caches), as for the baseline.
     (void)db.Query(q.matched.front(), kMaxResults);
     row.o = QueryOurs(db, q, n_photos);
-    if (shadow) Breakdown(*shadow, options, q, row);
+    if (shadow) Breakdown(db, *shadow, options, q, row);
     std::fprintf(stderr, "ours %d scenes: matched %.2f ms, unmatched %.2f / %.2f ms\n", size, row.o.matched_ms,
                  row.o.corridor_ms, row.o.shuffled_ms);
   }
@@ -623,8 +652,10 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
               qm_obj / nm, qm_desc / nm, qm_full / nm, qc_obj / nc, qc_desc / nc, qc_full / nc);
   std::printf("ours: every stored object is an index object founding its own landmark (Restore of hand-made "
               "decisions): the WORST CASE for query time.\n");
-  std::printf("baseline: SiftDatabase stores CV_32F whatever it is given (CV_8U input is converted), "
-              "plus FLANN's own clone of the matrix.\n\n");
+  const SiftDatabaseOptions sift_options;
+  std::printf("baseline: SiftDatabase defaults (FLANN %d kd-trees, %d checks, ratio %.2f); it stores CV_32F whatever "
+              "it is given (CV_8U input is converted), plus FLANN's own clone of the matrix.\n\n",
+              sift_options.kd_trees, sift_options.checks, sift_options.ratio);
 
   std::printf("median query ms (extraction excluded) and memory per stored scene\n");
   std::printf("%8s | %8s %8s %8s | %8s %8s %8s | %7s %7s | %9s %9s | %8s %8s\n", "scenes", "ours-m", "ours-uc",
@@ -637,14 +668,14 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
                                        : std::nan("");
     const double ratio_m = r.ours && r.baseline ? r.b.matched_ms / r.o.matched_ms : std::nan("");
     const double ratio_u = r.ours && r.baseline ? r.b.shuffled_ms / r.o.shuffled_ms : std::nan("");
-    std::printf("%8d | %8s %8s %8s | %8s %8s %8s | %7s %7s | %9s %9s | %7sG %7sG\n", size,
+    std::printf("%8d | %8s %8s %8s | %8s %8s %8s | %7s %7s | %9s %9s | %8s %8s\n", size,
                 Fmt(r.ours ? r.o.matched_ms : std::nan("")).c_str(), Fmt(r.ours ? r.o.corridor_ms : std::nan("")).c_str(),
                 Fmt(r.ours ? r.o.shuffled_ms : std::nan("")).c_str(), Fmt(r.baseline ? r.b.matched_ms : std::nan("")).c_str(),
                 Fmt(r.baseline ? r.b.corridor_ms : std::nan("")).c_str(),
                 Fmt(r.baseline ? r.b.shuffled_ms : std::nan("")).c_str(), Fmt(ratio_m, "%.1f").c_str(),
                 Fmt(ratio_u, "%.1f").c_str(), Fmt(Kb(ours_per), "%.1f").c_str(), Fmt(Kb(sift_per), "%.1f").c_str(),
-                Fmt(r.ours ? Gb(r.ours_rss) : std::nan("")).c_str(),
-                Fmt(r.baseline ? Gb(r.baseline_rss) : std::nan("")).c_str());
+                Fmt(r.ours ? Gb(r.ours_rss) : std::nan(""), "%.2fG").c_str(),
+                Fmt(r.baseline ? Gb(r.baseline_rss) : std::nan(""), "%.2fG").c_str());
   }
   std::printf("  m = matched query (fresh perturbation of a stored photo); uc = unmatched, corridor photo; us = "
               "unmatched, shuffled descriptors (same shape as m)\n");
@@ -667,20 +698,31 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
   }
 
   std::printf("\nours in detail\n");
-  std::printf("%8s | %8s %8s %9s %9s | %9s %9s %9s %9s | %8s\n", "scenes", "objects", "landmark", "descr", "memGB",
-              "tostore", "probe-ms", "window/o", "verif/o", "cands");
+  std::printf("%8s | %8s %8s %9s %9s | %8s %8s %8s %8s %8s %8s | %6s\n", "scenes", "objects", "landmark", "descr",
+              "memGB", "ours-m", "tostore", "probe", "verify", "sketch", "step5", "cands");
   for (const auto& [size, r] : rows) {
     if (!r.ours) continue;
-    std::printf("%8d | %8zu %8zu %9zu %9.2f | %9s %9s %9s %9s | %8s\n", size, r.stats.objects, r.stats.landmarks,
-                r.stats.descriptors, Gb(r.stats.memory_bytes), Fmt(r.to_stored_ms).c_str(),
-                Fmt(r.sketch_and_verify_ms).c_str(), Fmt(r.window_per_probe, "%.0f").c_str(),
-                Fmt(r.verified_per_probe, "%.1f").c_str(), Fmt(r.candidates, "%.1f").c_str());
+    std::printf("%8d | %8zu %8zu %9zu %9.2f | %8s %8s %8s %8s %8s %8s | %6s\n", size, r.stats.objects,
+                r.stats.landmarks, r.stats.descriptors, Gb(r.stats.memory_bytes), Fmt(r.o.matched_ms).c_str(),
+                Fmt(r.to_stored_ms).c_str(), Fmt(r.sketch_and_verify_ms).c_str(), Fmt(r.verify_ms).c_str(),
+                Fmt(r.sketch_and_verify_ms - r.verify_ms).c_str(),
+                Fmt(r.o.matched_ms - r.to_stored_ms - r.sketch_and_verify_ms).c_str(),
+                Fmt(r.candidates, "%.1f").c_str());
   }
-  std::printf("  tostore = ToStoredScene of the query; probe-ms = sketch shortlist + ratio-test verification of all "
-              "query objects (steps before 5), on a shadow LandmarkIndex with the same landmarks;\n"
-              "  window/o, verif/o = landmarks in the SIFT-count window / verified per query object; cands = scenes "
-              "voted for (step 5 compares at most max_candidates); matched queries only.\n"
-              "  step 5 (compare candidates + geometric check) ~= ours-m - tostore - probe-ms.\n");
+  std::printf("%8s | %18s\n", "scenes", "window/o  verif/o");
+  for (const auto& [size, r] : rows) {
+    if (!r.ours) continue;
+    std::printf("%8d | %8s %9s\n", size, Fmt(r.window_per_probe, "%.0f").c_str(),
+                Fmt(r.verified_per_probe, "%.1f").c_str());
+  }
+  std::printf("  matched queries, medians in ms. tostore = ToStoredScene of the query (inside Query); probe = FindBest "
+              "of every query object (sketch shortlist + ratio-test verification), replayed on a shadow\n"
+              "  LandmarkIndex holding the same landmarks; verify = its ratio-test part (estimate: one "
+              "ObjectCorrespondences against the matched landmark x landmarks verified); sketch = probe - verify;\n"
+              "  step5 = ours-m - tostore - probe (candidate comparison + geometric check, by difference); cands = "
+              "scenes voted for (step 5 compares at most max_candidates);\n"
+              "  window/o, verif/o = LandmarkIndex probe counts: landmarks in the SIFT-count window / verified, per "
+              "query object.\n");
 
   std::printf("\nbaseline in detail\n");
   std::printf("%8s | %-10s %10s %9s %9s %9s\n", "scenes", "status", "rows", "memGB", "peakGB", "build-s");
@@ -878,9 +920,12 @@ int Run(const BenchArgs& args) {
   if (!args.baseline_sizes.empty()) {
     if (int rc = RunBaseline(args, photos, q, rows); rc != 0) return rc;
   }
+  ResetPeakRss();
   if (int rc = RunOurs(args, photos, q, rows); rc != 0) return rc;
+  const std::size_t ours_peak = PeakRssBytes();
   const int rc = Report(args, rows, q, photo_objects / np, photo_kept / np, photo_full / np);
-  std::printf("\npeak RSS (VmHWM, last phase: ours) %.2f GB; wall time %.1f s\n", Gb(PeakRssBytes()),
+  std::printf("\npeak RSS of the phase filling ours (VmHWM): %.2f GB\n", Gb(ours_peak));
+  std::printf("peak RSS (VmHWM over the whole run) %.2f GB; wall time %.1f s\n", Gb(OverallPeakRssBytes()),
               Ms(start, Clock::now()) / 1000.0);
   return rc;
 }
