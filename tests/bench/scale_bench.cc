@@ -16,8 +16,9 @@
 // noise on the photo's full SIFT descriptors.
 //
 // Only PlaceDatabase::Query and SiftDatabase::Query are timed (extraction
-// excluded; the FLANN index is built by an untimed warm-up query). Single
-// thread; baseline sizes whose estimated peak memory exceeds
+// excluded; the FLANN index is built by an untimed warm-up query). OpenCV
+// runs on --opencv-threads threads (1 by default: FLANN's search is single
+// threaded, BFMatcher is not); baseline sizes whose estimated peak memory exceeds
 // --baseline-budget-gb are skipped and extrapolated, labelled as such.
 #include <malloc.h>
 
@@ -69,6 +70,8 @@ struct BenchArgs {
   std::uint64_t seed = 20240;
   double baseline_budget_gb = 12.5;
   bool breakdown = true;
+  bool skip_baseline = false;
+  int opencv_threads = 1;
   std::string csv;
 };
 
@@ -312,6 +315,16 @@ bool IsPhoto(SceneId id, int photo, int photos) {
 
 // ---------------------------------------------------------------- rows
 
+// Where ours spends a query before step 5 (see Breakdown).
+struct ProbeBreakdown {
+  double probe_ms = std::nan("");      // FindBest of every query object (median)
+  double verify_ms = std::nan("");     // of which ratio-test verification (estimate, median)
+  double to_stored_ms = std::nan("");  // ToStoredScene of the query (median)
+  double window_per_probe = std::nan("");
+  double verified_per_probe = std::nan("");
+  double candidates = std::nan("");    // scenes voted for (mean)
+};
+
 struct Row {
   int size = 0;
   // ours
@@ -320,13 +333,8 @@ struct Row {
   PlaceDatabaseStats stats;
   std::size_t ours_rss = 0;
   double ours_fill_s = 0;
-  // breakdown of ours (shadow index)
-  double sketch_and_verify_ms = std::nan("");  // sum of FindBest over the query's objects (median)
-  double verify_ms = std::nan("");             // of which ratio-test verification (estimate, median)
-  double to_stored_ms = std::nan("");          // ToStoredScene of the query (median)
-  double window_per_probe = std::nan("");
-  double verified_per_probe = std::nan("");
-  double candidates = std::nan("");            // scenes voted for (mean)
+  // breakdown of ours (shadow index): matched and shuffled queries
+  ProbeBreakdown bm, bs;
   // baseline
   bool baseline = false;
   std::string baseline_note;  // "measured", "skipped", "extrapolated ..."
@@ -359,38 +367,48 @@ BaselineEstimate EstimateBaseline(int size, double mean_rows, int kd_trees) {
   return e;
 }
 
-Measure QueryBaseline(SiftDatabase& db, const QuerySet& q, int photos) {
+// The three kinds of query interleaved (matched k, corridor k, shuffled k),
+// so that drift on a shared machine hits them alike. `query` runs one query
+// and returns its results.
+template <typename RunQuery>
+Measure Interleaved(const QuerySet& q, int photos, RunQuery query) {
   Measure m;
   std::vector<double> t_m, t_c, t_s;
   double results = 0;
-  for (std::size_t k = 0; k < q.matched_full.size(); ++k) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(q.matched_full[k], kMaxResults);
-    const auto b = Clock::now();
-    t_m.push_back(Ms(a, b));
-    if (r.ok() && !r->empty()) {
-      ++m.matched_found;
-      m.matched_hits += IsPhoto(r->front().scene, q.matched_photo[k], photos);
-      results += static_cast<double>(r->size());
+  for (std::size_t k = 0; k < q.matched.size(); ++k) {
+    for (int kind = 0; kind < 3; ++kind) {
+      const auto a = Clock::now();
+      Result<std::vector<Loop>> r = query(kind, k);
+      const double ms = Ms(a, Clock::now());
+      const bool found = r.ok() && !r->empty();
+      if (kind == 0) {
+        t_m.push_back(ms);
+        if (found) {
+          ++m.matched_found;
+          m.matched_hits += IsPhoto(r->front().scene, q.matched_photo[k], photos);
+          results += static_cast<double>(r->size());
+        }
+      } else if (kind == 1) {
+        t_c.push_back(ms);
+        m.corridor_found += found;
+      } else {
+        t_s.push_back(ms);
+        m.shuffled_found += found;
+      }
     }
-  }
-  for (const cv::Mat& d : q.corridor_full) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(d, kMaxResults);
-    t_c.push_back(Ms(a, Clock::now()));
-    m.corridor_found += r.ok() && !r->empty();
-  }
-  for (const cv::Mat& d : q.shuffled_full) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(d, kMaxResults);
-    t_s.push_back(Ms(a, Clock::now()));
-    m.shuffled_found += r.ok() && !r->empty();
   }
   m.matched_ms = Median(t_m);
   m.corridor_ms = Median(t_c);
   m.shuffled_ms = Median(t_s);
-  m.matched_results = results / std::max<std::size_t>(1, q.matched_full.size());
+  m.matched_results = results / std::max<std::size_t>(1, q.matched.size());
   return m;
+}
+
+Measure QueryBaseline(SiftDatabase& db, const QuerySet& q, int photos) {
+  return Interleaved(q, photos, [&](int kind, std::size_t k) {
+    const cv::Mat& d = kind == 0 ? q.matched_full[k] : kind == 1 ? q.corridor_full[k] : q.shuffled_full[k];
+    return db.Query(d, kMaxResults);
+  });
 }
 
 int RunBaseline(const BenchArgs& args, const std::vector<Photo>& photos, const QuerySet& q,
@@ -463,37 +481,10 @@ int RunBaseline(const BenchArgs& args, const std::vector<Photo>& photos, const Q
 // ---------------------------------------------------------------- ours
 
 Measure QueryOurs(const PlaceDatabase& db, const QuerySet& q, int photos) {
-  Measure m;
-  std::vector<double> t_m, t_c, t_s;
-  double results = 0;
-  for (std::size_t k = 0; k < q.matched.size(); ++k) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(q.matched[k], kMaxResults);
-    const auto b = Clock::now();
-    t_m.push_back(Ms(a, b));
-    if (r.ok() && !r->empty()) {
-      ++m.matched_found;
-      m.matched_hits += IsPhoto(r->front().scene, q.matched_photo[k], photos);
-      results += static_cast<double>(r->size());
-    }
-  }
-  for (const SceneDescription& d : q.corridor) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(d, kMaxResults);
-    t_c.push_back(Ms(a, Clock::now()));
-    m.corridor_found += r.ok() && !r->empty();
-  }
-  for (const SceneDescription& d : q.shuffled) {
-    const auto a = Clock::now();
-    Result<std::vector<Loop>> r = db.Query(d, kMaxResults);
-    t_s.push_back(Ms(a, Clock::now()));
-    m.shuffled_found += r.ok() && !r->empty();
-  }
-  m.matched_ms = Median(t_m);
-  m.corridor_ms = Median(t_c);
-  m.shuffled_ms = Median(t_s);
-  m.matched_results = results / std::max<std::size_t>(1, q.matched.size());
-  return m;
+  return Interleaved(q, photos, [&](int kind, std::size_t k) {
+    const SceneDescription& d = kind == 0 ? q.matched[k] : kind == 1 ? q.corridor[k] : q.shuffled[k];
+    return db.Query(d, kMaxResults);
+  });
 }
 
 // What PlaceDatabase::Query does before step 5, replayed on a shadow
@@ -502,26 +493,25 @@ Measure QueryOurs(const PlaceDatabase& db, const QuerySet& q, int photos) {
 // verification of every query object, and the number of scenes voted for.
 //
 // The verification share is estimated from outside: for each query object,
-// one ObjectCorrespondences against the landmark it matched, timed, times
-// the number of landmarks FindBest verified for it (they are of similar
-// size: the same SIFT-count window).
-void Breakdown(const PlaceDatabase& db, const LandmarkIndex& shadow, const PlaceDatabaseOptions& options,
-               const QuerySet& q, Row& row) {
+// one ObjectCorrespondences of the object against itself (the landmarks it
+// is verified against have a similar count: the same SIFT-count window),
+// timed, times the number of landmarks FindBest verified for it.
+ProbeBreakdown Breakdown(const LandmarkIndex& shadow, const PlaceDatabaseOptions& options,
+                         const std::vector<SceneDescription>& queries) {
+  ProbeBreakdown row;
   std::vector<double> to_stored, probes, verify;
   double candidates = 0;
   const LandmarkIndex::ProbeCounts before = shadow.probe_counts();
-  for (const SceneDescription& d : q.matched) {
+  for (const SceneDescription& d : queries) {
     const auto a = Clock::now();
     const StoredScene c = ToStoredScene(d, RobotId{}, 0.0);
     const auto b = Clock::now();
     std::map<SceneId, int> votes;
-    std::vector<std::optional<LandmarkMatch>> matches;
     std::vector<long> verified;
     for (const StoredObject& object : c.objects) {
       const long v0 = shadow.probe_counts().verified;
       const std::optional<LandmarkMatch> match = shadow.FindBest(object, options.matching);
       verified.push_back(shadow.probe_counts().verified - v0);
-      matches.push_back(match);
       if (!match) continue;
       for (const SceneId s : shadow.ScenesOf(match->id)) ++votes[s];
     }
@@ -531,12 +521,9 @@ void Breakdown(const PlaceDatabase& db, const LandmarkIndex& shadow, const Place
     candidates += static_cast<double>(votes.size());
     double verify_ms = 0;
     for (std::size_t k = 0; k < c.objects.size(); ++k) {
-      if (!matches[k] || verified[k] == 0) continue;
-      const std::optional<StoredScene> founder_scene = db.GetScene(matches[k]->id.scene);
-      if (!founder_scene) continue;
-      const StoredObject& founder = founder_scene->objects[static_cast<std::size_t>(matches[k]->id.index)];
+      if (verified[k] == 0) continue;
       const auto v = Clock::now();
-      (void)ObjectCorrespondences(c.objects[k], founder, options.matching);
+      (void)ObjectCorrespondences(c.objects[k], c.objects[k], options.matching);
       verify_ms += Ms(v, Clock::now()) * static_cast<double>(verified[k]);
     }
     verify.push_back(verify_ms);
@@ -545,10 +532,11 @@ void Breakdown(const PlaceDatabase& db, const LandmarkIndex& shadow, const Place
   const LandmarkIndex::ProbeCounts after = shadow.probe_counts();
   const double n = static_cast<double>(std::max(1L, after.queries - before.queries));
   row.to_stored_ms = Median(to_stored);
-  row.sketch_and_verify_ms = Median(probes);
+  row.probe_ms = Median(probes);
   row.window_per_probe = static_cast<double>(after.window_objects - before.window_objects) / n;
   row.verified_per_probe = static_cast<double>(after.verified - before.verified) / n;
-  row.candidates = candidates / std::max<std::size_t>(1, q.matched.size());
+  row.candidates = candidates / static_cast<double>(std::max<std::size_t>(1, queries.size()));
+  return row;
 }
 
 int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const QuerySet& q,
@@ -610,7 +598,10 @@ int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const Query
     // One untimed warm-up query (caches), as for the baseline.
     (void)db.Query(q.matched.front(), kMaxResults);
     row.o = QueryOurs(db, q, n_photos);
-    if (shadow) Breakdown(db, *shadow, options, q, row);
+    if (shadow) {
+      row.bm = Breakdown(*shadow, options, q.matched);
+      row.bs = Breakdown(*shadow, options, q.shuffled);
+    }
     std::fprintf(stderr, "ours %d scenes: matched %.2f ms, unmatched %.2f / %.2f ms\n", size, row.o.matched_ms,
                  row.o.corridor_ms, row.o.shuffled_ms);
   }
@@ -629,9 +620,10 @@ std::string Fmt(double v, const char* f = "%.2f") {
 int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet& q, double photo_objects,
            double photo_kept, double photo_full) {
   std::printf("\nplacerec-bench-scale: %zu matched / %zu corridor / %zu shuffled queries per size, noise +-%d, "
-              "object keep %.1f, jitter %.0f px, seed %llu\n",
+              "object keep %.1f, jitter %.0f px, seed %llu, OpenCV threads %d\n",
               q.matched.size(), q.corridor.size(), q.shuffled.size(), args.noise, kKeepObject,
-              static_cast<double>(kJitterPx), static_cast<unsigned long long>(args.seed));
+              static_cast<double>(kJitterPx), static_cast<unsigned long long>(args.seed),
+              cv::getNumThreads());
   std::printf("photos: %.1f salient objects, %.0f object descriptors, %.0f full SIFT descriptors (means)\n",
               photo_objects, photo_kept, photo_full);
   double qm_obj = 0, qm_desc = 0, qc_obj = 0, qc_desc = 0, qc_full = 0, qm_full = 0;
@@ -697,29 +689,33 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
     std::printf("%8d | %-26s | %-26s\n", size, a, b);
   }
 
-  std::printf("\nours in detail\n");
-  std::printf("%8s | %8s %8s %9s %9s | %8s %8s %8s %8s %8s %8s | %6s\n", "scenes", "objects", "landmark", "descr",
-              "memGB", "ours-m", "tostore", "probe", "verify", "sketch", "step5", "cands");
+  std::printf("\nours in detail (median ms; m = matched, us = unmatched shuffled)\n");
+  std::printf("%8s | %8s %8s %9s %6s | %-5s %8s %8s %8s %8s %8s %8s | %6s %9s %7s\n", "scenes", "objects", "landmark",
+              "descr", "memGB", "query", "total", "tostore", "probe", "verify", "sketch", "step5", "cands", "window/o",
+              "verif/o");
   for (const auto& [size, r] : rows) {
     if (!r.ours) continue;
-    std::printf("%8d | %8zu %8zu %9zu %9.2f | %8s %8s %8s %8s %8s %8s | %6s\n", size, r.stats.objects,
-                r.stats.landmarks, r.stats.descriptors, Gb(r.stats.memory_bytes), Fmt(r.o.matched_ms).c_str(),
-                Fmt(r.to_stored_ms).c_str(), Fmt(r.sketch_and_verify_ms).c_str(), Fmt(r.verify_ms).c_str(),
-                Fmt(r.sketch_and_verify_ms - r.verify_ms).c_str(),
-                Fmt(r.o.matched_ms - r.to_stored_ms - r.sketch_and_verify_ms).c_str(),
-                Fmt(r.candidates, "%.1f").c_str());
+    for (int kind = 0; kind < 2; ++kind) {
+      const ProbeBreakdown& p = kind == 0 ? r.bm : r.bs;
+      const double total = kind == 0 ? r.o.matched_ms : r.o.shuffled_ms;
+      if (kind == 0) {
+        std::printf("%8d | %8zu %8zu %9zu %6.2f | ", size, r.stats.objects, r.stats.landmarks, r.stats.descriptors,
+                    Gb(r.stats.memory_bytes));
+      } else {
+        std::printf("%8s | %8s %8s %9s %6s | ", "", "", "", "", "");
+      }
+      std::printf("%-5s %8s %8s %8s %8s %8s %8s | %6s %9s %7s\n", kind == 0 ? "m" : "us", Fmt(total).c_str(),
+                  Fmt(p.to_stored_ms).c_str(), Fmt(p.probe_ms).c_str(), Fmt(p.verify_ms).c_str(),
+                  Fmt(p.probe_ms - p.verify_ms).c_str(), Fmt(total - p.to_stored_ms - p.probe_ms).c_str(),
+                  Fmt(p.candidates, "%.1f").c_str(), Fmt(p.window_per_probe, "%.0f").c_str(),
+                  Fmt(p.verified_per_probe, "%.1f").c_str());
+    }
   }
-  std::printf("%8s | %18s\n", "scenes", "window/o  verif/o");
-  for (const auto& [size, r] : rows) {
-    if (!r.ours) continue;
-    std::printf("%8d | %8s %9s\n", size, Fmt(r.window_per_probe, "%.0f").c_str(),
-                Fmt(r.verified_per_probe, "%.1f").c_str());
-  }
-  std::printf("  matched queries, medians in ms. tostore = ToStoredScene of the query (inside Query); probe = FindBest "
-              "of every query object (sketch shortlist + ratio-test verification), replayed on a shadow\n"
-              "  LandmarkIndex holding the same landmarks; verify = its ratio-test part (estimate: one "
-              "ObjectCorrespondences against the matched landmark x landmarks verified); sketch = probe - verify;\n"
-              "  step5 = ours-m - tostore - probe (candidate comparison + geometric check, by difference); cands = "
+  std::printf("  tostore = ToStoredScene of the query (inside Query); probe = FindBest of every query object (sketch "
+              "shortlist + ratio-test verification), replayed on a shadow LandmarkIndex holding the\n"
+              "  same landmarks (separate runs from 'total'); verify = its ratio-test part (estimate: one "
+              "ObjectCorrespondences of the object with itself x landmarks verified); sketch = probe - verify;\n"
+              "  step5 = total - tostore - probe (candidate comparison + geometric check, by difference); cands = "
               "scenes voted for (step 5 compares at most max_candidates);\n"
               "  window/o, verif/o = LandmarkIndex probe counts: landmarks in the SIFT-count window / verified, per "
               "query object.\n");
@@ -807,8 +803,8 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
         out << num(r.o.matched_ms) << ',' << num(r.o.corridor_ms) << ',' << num(r.o.shuffled_ms) << ','
             << r.stats.memory_bytes << ',' << num(static_cast<double>(r.stats.memory_bytes) / r.stats.scenes) << ','
             << r.ours_rss << ',' << r.stats.objects << ',' << r.stats.descriptors << ',' << r.stats.landmarks << ','
-            << num(r.sketch_and_verify_ms) << ',' << num(r.window_per_probe) << ',' << num(r.verified_per_probe)
-            << ',' << num(r.candidates) << ',' << r.o.matched_hits << ',';
+            << num(r.bm.probe_ms) << ',' << num(r.bm.window_per_probe) << ',' << num(r.bm.verified_per_probe)
+            << ',' << num(r.bm.candidates) << ',' << r.o.matched_hits << ',';
       } else {
         out << ",,,,,,,,,,,,,,";
       }
@@ -835,6 +831,7 @@ int Report(const BenchArgs& args, const std::map<int, Row>& rows, const QuerySet
 
 int Run(const BenchArgs& args) {
   const auto start = Clock::now();
+  cv::setNumThreads(args.opencv_threads);
   for (const std::vector<int>* v : {&args.sizes, &args.baseline_sizes}) {
     for (int n : *v) {
       if (n < 1) {
@@ -917,7 +914,7 @@ int Run(const BenchArgs& args) {
   std::map<int, Row> rows;
   // Baseline first: its big matrices go back to the system when freed, so
   // the two databases never share the memory budget.
-  if (!args.baseline_sizes.empty()) {
+  if (!args.skip_baseline && !args.baseline_sizes.empty()) {
     if (int rc = RunBaseline(args, photos, q, rows); rc != 0) return rc;
   }
   ResetPeakRss();
@@ -959,6 +956,10 @@ int main(int argc, char** argv) {
                  "skip baseline sizes whose estimated peak memory exceeds this (GiB)")
       ->capture_default_str();
   app.add_flag("!--no-breakdown", args.breakdown, "skip the shadow landmark index (probe counts, probe time)");
+  app.add_option("--opencv-threads", args.opencv_threads, "cv::setNumThreads for the whole run")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_flag("--skip-baseline", args.skip_baseline, "measure ours only");
   app.add_option("--csv", args.csv, "write the rows to this CSV file");
   CLI11_PARSE(app, argc, argv);
   return placerec::Run(args);
