@@ -1,8 +1,12 @@
 # Benchmarks: run by hand, never by ctest (figures, not pass/fail).
+add_library(placerec_bench_support STATIC bench_support.cc)
+target_include_directories(placerec_bench_support PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_options(placerec_bench_support PRIVATE ${PLACEREC_WARNINGS})
+
 add_executable(placerec-bench-pipeline pipeline_bench.cc)
-target_link_libraries(placerec-bench-pipeline PRIVATE placerec_cli_support)
+target_link_libraries(placerec-bench-pipeline PRIVATE placerec_cli_support placerec_bench_support)
 target_compile_options(placerec-bench-pipeline PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-bench-scale scale_bench.cc)
-target_link_libraries(placerec-bench-scale PRIVATE placerec_cli_support)
+target_link_libraries(placerec-bench-scale PRIVATE placerec_cli_support placerec_bench_support)
 target_compile_options(placerec-bench-scale PRIVATE ${PLACEREC_WARNINGS})

@@ -26,6 +26,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "clients/pipeline_flags.h"
+#include "tests/bench/bench_support.h"
 #include "core/color.h"
 #include "core/jigsaw.h"
 #include "core/pipeline.h"
@@ -38,6 +39,8 @@ namespace placerec {
 namespace {
 
 namespace fs = std::filesystem;
+using bench::Median;
+using bench::ReadBytes;
 
 struct BenchArgs {
   std::string data;
@@ -48,27 +51,8 @@ struct BenchArgs {
   cli::PipelineFlags pipeline;
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
 std::vector<fs::path> Images(const std::string& data, const std::string& set) {
-  std::vector<fs::path> paths;
-  const fs::path dir = fs::path(data) / "strecha-768" / set / "images";
-  if (!fs::is_directory(dir)) return paths;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() == ".jpg") paths.push_back(e.path());
-  }
-  std::sort(paths.begin(), paths.end());
-  return paths;
+  return bench::SortedJpegs(fs::path(data) / "strecha-768" / set / "images");
 }
 
 struct Totals {
@@ -294,17 +278,12 @@ int RunCompareWorkingSide(const BenchArgs& args) {
   return 0;
 }
 
-std::string DefaultDataDir() {
-  const char* env = std::getenv("PLACEREC_DATA");
-  return env != nullptr && *env != '\0' ? env : "../shared/data";
-}
-
 }  // namespace
 }  // namespace placerec
 
 int main(int argc, char** argv) {
   placerec::BenchArgs args;
-  args.data = placerec::DefaultDataDir();
+  args.data = placerec::bench::DefaultDataDir();
   CLI::App app{"Per-stage pipeline timings, SIFT storage efficiency and random-walk mode agreement"};
   app.add_option("--data", args.data, "shared data folder (default $PLACEREC_DATA or ../shared/data)");
   app.add_option("--sets", args.sets, "Strecha sets under strecha-768/")->capture_default_str();

@@ -44,6 +44,7 @@
 #include "core/landmark_index.h"
 #include "core/object_matcher.h"
 #include "core/pipeline.h"
+#include "tests/bench/bench_support.h"
 #include "core/place_database.h"
 #include "core/place_types.h"
 #include "core/sift.h"
@@ -53,6 +54,8 @@ namespace placerec {
 namespace {
 
 namespace fs = std::filesystem;
+using bench::Median;
+using bench::ReadBytes;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kRobots = 50;
@@ -79,13 +82,6 @@ struct BenchArgs {
 
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // kB fields of /proc/self/status ("VmRSS", "VmHWM"), in bytes.
@@ -115,21 +111,6 @@ bool ResetPeakRss() {
 
 double Gb(std::size_t bytes) { return static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0); }
 double Kb(double bytes) { return bytes / 1024.0; }
-
-std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
-std::vector<fs::path> Jpegs(const fs::path& dir) {
-  std::vector<fs::path> paths;
-  if (!fs::is_directory(dir)) return paths;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() == ".jpg") paths.push_back(e.path());
-  }
-  std::sort(paths.begin(), paths.end());
-  return paths;
-}
 
 // SplitMix64: fast, and plenty for noise.
 class Rng {
@@ -854,7 +835,7 @@ int Run(const BenchArgs& args) {
 
   std::vector<Photo> photos;
   for (const char* set : {"castle-P30", "Herz-Jesus-P25", "fountain-P11"}) {
-    const std::vector<fs::path> paths = Jpegs(fs::path(args.data) / "strecha-768" / set / "images");
+    const std::vector<fs::path> paths = bench::SortedJpegs(fs::path(args.data) / "strecha-768" / set / "images");
     if (paths.empty()) {
       std::fprintf(stderr, "no images for %s under %s\n", set, args.data.c_str());
       return 1;
@@ -881,7 +862,7 @@ int Run(const BenchArgs& args) {
 
   // Queries: the same sets at every size and for both databases.
   QuerySet q;
-  const std::vector<fs::path> corridor = Jpegs(fs::path(args.data) / "corridor" / "query");
+  const std::vector<fs::path> corridor = bench::SortedJpegs(fs::path(args.data) / "corridor" / "query");
   if (corridor.empty()) {
     std::fprintf(stderr, "no corridor query photos under %s\n", args.data.c_str());
     return 1;
@@ -927,17 +908,12 @@ int Run(const BenchArgs& args) {
   return rc;
 }
 
-std::string DefaultDataDir() {
-  const char* env = std::getenv("PLACEREC_DATA");
-  return env != nullptr && *env != '\0' ? env : "../shared/data";
-}
-
 }  // namespace
 }  // namespace placerec
 
 int main(int argc, char** argv) {
   placerec::BenchArgs args;
-  args.data = placerec::DefaultDataDir();
+  args.data = placerec::bench::DefaultDataDir();
   CLI::App app{"Query time and memory of the place database against the full-SIFT FLANN baseline, by size"};
   app.add_option("--data", args.data, "shared data folder (default $PLACEREC_DATA or ../shared/data)");
   app.add_option("--sizes", args.sizes, "stored scenes at which ours is measured (one database grown)")
