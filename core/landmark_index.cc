@@ -87,9 +87,8 @@ void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, Sce
   landmark.id = id;
   landmark.object = object;  // cv::Mat shares the descriptor bytes with the stored scene
   landmark.scenes = {scene};
-  landmark.sketch = SketchOf(landmark.object.descriptors);
   slot_of_.emplace(id, slot);
-  tree_.Insert(object.sift_count(), slot);
+  tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});
 }
 
 void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
@@ -106,17 +105,16 @@ void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
 std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi) const {
   std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
   long in_window = 0;
-  tree_.ForEachInRange(lo, hi, [&](int, std::span<const std::uint32_t> slots) {
-    in_window += static_cast<long>(slots.size());
-    for (const std::uint32_t slot : slots) {
+  tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
+    in_window += static_cast<long>(entries.size());
+    for (const TreeEntry& entry : entries) {
       if (options_.exhaustive) {
-        scored.push_back({0, slot});
+        scored.push_back({0, entry.slot});
         continue;
       }
-      const Sketch& s = landmarks_[slot].sketch;
       int equal = 0;
-      for (int k = 0; k < kSketchSize; ++k) equal += s[static_cast<std::size_t>(k)] == query[static_cast<std::size_t>(k)];
-      if (equal >= options_.min_equal_entries) scored.push_back({equal, slot});
+      for (std::size_t k = 0; k < kSketchSize; ++k) equal += entry.sketch[k] == query[k];
+      if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
     }
   });
   window_objects_ += in_window;
@@ -163,7 +161,7 @@ std::size_t LandmarkIndex::memory_bytes() const {
     bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
-         tree_.size() * sizeof(std::uint32_t) * 2;
+         tree_.size() * sizeof(TreeEntry) * 2;
 }
 
 LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {

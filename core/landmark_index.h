@@ -104,7 +104,14 @@ class LandmarkIndex {
     LandmarkId id;
     StoredObject object;          // the founding object's descriptors and keypoints
     std::vector<SceneId> scenes;  // ascending
-    Sketch sketch;
+  };
+  // What a range-tree leaf holds per landmark: the sketch sits in the leaf
+  // itself so that scanning a window reads memory in order instead of
+  // chasing every landmark (a cache miss each: measured 65 ns a landmark).
+  struct TreeEntry {
+    std::uint32_t slot = 0;
+    Sketch sketch{};
+    bool operator==(const TreeEntry& other) const { return slot == other.slot; }
   };
 
   Sketch SketchOf(const cv::Mat& descriptors) const;
@@ -113,7 +120,7 @@ class LandmarkIndex {
   LandmarkIndexOptions options_;
   std::vector<std::vector<std::array<std::uint8_t, 2>>> bit_pairs_;  // per code: the bins each bit compares
   std::array<std::uint64_t, kSketchSize> sketch_multipliers_;        // the MinHash functions
-  RangeTree<std::uint32_t> tree_;  // SIFT count -> landmark slots
+  RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
   std::vector<Landmark> landmarks_;  // by slot
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
