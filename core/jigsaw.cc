@@ -165,7 +165,7 @@ class JigsawRun {
     // probabilities relating to v_j is recorded in v_n and v_j is put into
     // V_ud"; small neighbours record theirs for the last step.
     bool similar_large_neighbour = false;
-    for (int n : UnknownNeighbours(j)) {
+    for (int n : Neighbours(j, /*only_unknown=*/true, /*only_large=*/false)) {
       const double p = (*probabilities)[At(n)];
       records_[At(n)].push_back(Record{j, p});
       if (large_[At(n)] && p > options_.high_probability) similar_large_neighbour = true;
@@ -182,35 +182,24 @@ class JigsawRun {
     return Status::Ok();
   }
 
-  // The neighbours of v that are still in V_uk. A large superpixel also
-  // counts as a neighbour when only small ones lie between: the slivers that
-  // superpixel methods leave along colour edges are "details or noise" and
-  // must not hide two pieces of one object from each other.
-  std::vector<int> UnknownNeighbours(int v) const {
+  // The neighbours of v. A large superpixel also counts as a neighbour when
+  // only one small one lies between: the slivers that superpixel methods
+  // leave along colour edges are "details or noise" and must not hide two
+  // pieces of one object from each other. With only_unknown, superpixels of
+  // V_k are neither listed nor passed through; with only_large, small
+  // neighbours are passed through but not listed.
+  std::vector<int> Neighbours(int v, bool only_unknown, bool only_large) const {
+    const auto eligible = [&](int n) { return !(only_unknown && known_[At(n)]); };
     std::vector<int> out;
     for (const Adjacency& a : graph_.neighbors[At(v)]) {
-      if (known_[At(a.node)]) continue;
-      out.push_back(a.node);
-      if (large_[At(a.node)]) continue;
-      for (const Adjacency& b : graph_.neighbors[At(a.node)]) {
-        if (b.node != v && large_[At(b.node)] && !known_[At(b.node)]) out.push_back(b.node);
-      }
-    }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
-  }
-
-  // Large superpixels adjacent to v directly or through one small superpixel.
-  std::vector<int> LargeNeighbours(int v) const {
-    std::vector<int> out;
-    for (const Adjacency& a : graph_.neighbors[At(v)]) {
+      if (!eligible(a.node)) continue;
       if (large_[At(a.node)]) {
         out.push_back(a.node);
         continue;
       }
+      if (!only_large) out.push_back(a.node);
       for (const Adjacency& b : graph_.neighbors[At(a.node)]) {
-        if (b.node != v && large_[At(b.node)]) out.push_back(b.node);
+        if (b.node != v && large_[At(b.node)] && eligible(b.node)) out.push_back(b.node);
       }
     }
     std::sort(out.begin(), out.end());
@@ -233,7 +222,7 @@ class JigsawRun {
     DisjointSets groups(n_);
     for (int u = 0; u < n_; ++u) {
       if (grouping_.large_decision[At(u)] != kUndecided) continue;
-      for (const int w : LargeNeighbours(u)) {
+      for (const int w : Neighbours(u, /*only_unknown=*/false, /*only_large=*/true)) {
         if (w <= u || grouping_.large_decision[At(w)] != kUndecided) continue;
         if (RecordedProbability(w, u) > options_.high_probability &&
             RecordedProbability(u, w) > options_.high_probability) {

@@ -116,6 +116,14 @@ std::optional<LandmarkId> PlaceDatabase::LandmarkFor(
   return best->id;
 }
 
+// A search of the range tree that inserts nothing: the scenes of the
+// landmark `object` matches, if any, get a vote.
+void PlaceDatabase::VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const {
+  const std::optional<LandmarkMatch> match = landmarks_.FindBest(object, options_.matching);
+  if (!match) return;
+  for (const SceneId s : landmarks_.ScenesOf(match->id)) ++votes[s];
+}
+
 // Step 4: every index object searches the range tree; a match adds the
 // landmark's scenes to M, no match founds a new landmark. Returns M as
 // scene -> number of c's landmarks seen there.
@@ -132,10 +140,7 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   const StoredScene& c = decision.scene;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
     if (!decision.index_object[i]) {
-      if (!options_.probe_with_all_objects) continue;
-      if (const std::optional<LandmarkMatch> m = landmarks_.FindBest(c.objects[i], options_.matching)) {
-        for (const SceneId s : landmarks_.ScenesOf(m->id)) ++votes[s];
-      }
+      if (options_.probe_with_all_objects) VoteForMatchedLandmark(c.objects[i], votes);
       continue;
     }
     ++decision.stats.index_objects;
@@ -271,11 +276,7 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
   StoredScene c = ToStoredScene(scene, RobotId{}, 0.0);
   std::shared_lock lock(mutex_);
   std::map<SceneId, int> votes;
-  for (const StoredObject& object : c.objects) {
-    const std::optional<LandmarkMatch> match = landmarks_.FindBest(object, options_.matching);
-    if (!match) continue;
-    for (const SceneId s : landmarks_.ScenesOf(match->id)) ++votes[s];
-  }
+  for (const StoredObject& object : c.objects) VoteForMatchedLandmark(object, votes);
   DecisionStats stats;
   std::vector<Loop> loops = CompareCandidates(c, votes, /*apply_time_gap=*/false, stats);
   if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));

@@ -167,6 +167,7 @@ class PlaceDatabase {
   void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
   std::optional<LandmarkId> LandmarkFor(const StoredObject& object, const std::vector<ObjectKey>& partners,
                                         const std::map<ObjectKey, LandmarkId>& pending) const;
+  void VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const;
   std::map<SceneId, int> CandidateScenes(Decision& decision,
                                          const std::vector<std::vector<ObjectKey>>& partners) const;
   bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
