@@ -23,6 +23,9 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann 
 find_package(Eigen3 CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 # SuiteSparse 5.12 on Debian ships neither a CMake config nor a pkg-config file.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
@@ -33,6 +36,7 @@ set_target_properties(SuiteSparse::CHOLMOD PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}"
   INTERFACE_LINK_LIBRARIES "${CHOLMOD_LIBRARY};${SUITESPARSECONFIG_LIBRARY}")
 
+add_subdirectory(proto)
 add_subdirectory(core)
 add_subdirectory(clients)
 

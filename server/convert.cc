@@ -1,0 +1,125 @@
+#include "server/convert.h"
+
+#include <cmath>
+
+namespace placerec::server {
+namespace {
+
+constexpr std::size_t kMaxStatusMessage = 1024;
+constexpr int kDefaultPageSize = 100;
+
+}  // namespace
+
+std::int64_t ToMicros(double seconds) { return std::llround(seconds * 1e6); }
+double ToSeconds(std::int64_t micros) { return static_cast<double>(micros) * 1e-6; }
+
+grpc::Status ToGrpcStatus(const Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  std::string message = status.message();
+  if (message.size() > kMaxStatusMessage) message.resize(kMaxStatusMessage);
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), message);
+}
+
+void ToProto(const Loop& loop, std::int64_t loop_id, v1::LoopMatch* out) {
+  out->set_scene_id(loop.scene.value);
+  out->set_robot_id(loop.robot.value);
+  out->set_capture_time_us(ToMicros(loop.capture_time));
+  out->set_score(loop.score);
+  out->set_inliers(loop.inliers);
+  out->set_loop_id(loop_id);
+  for (const ObjectPair& pair : loop.pairs) {
+    v1::ObjectMatch* match = out->add_matches();
+    match->set_query_object(pair.query);
+    match->set_matched_object(pair.other);
+    match->set_correspondences(pair.correspondences);
+  }
+}
+
+void ToProto(const LoopRecord& record, v1::LoopEvent* out) {
+  out->set_loop_id(record.id);
+  out->set_scene_id(record.query_scene.value);
+  out->set_robot_id(record.query_robot.value);
+  out->set_capture_time_us(ToMicros(record.query_capture_time));
+  out->set_found_time_us(ToMicros(record.found_time));
+  ToProto(record.loop, record.id, out->mutable_matched());
+}
+
+void ToProto(const FrameCounts& counts, v1::FrameCounts* out) {
+  out->set_sift_keypoints(counts.sift_keypoints);
+  out->set_regions(counts.regions);
+  out->set_salient_objects(counts.salient_objects);
+  out->set_stored_descriptors(counts.stored_descriptors);
+  out->set_index_objects(counts.index_objects);
+}
+
+void ToProto(const FrameTimings& timings, v1::StageTimings* out) {
+  out->set_decode_ms(timings.stages.decode_ms);
+  out->set_sift_ms(timings.stages.sift_ms);
+  out->set_superpixels_ms(timings.stages.superpixels_ms);
+  out->set_graph_ms(timings.stages.graph_ms);
+  out->set_sky_ground_ms(timings.stages.sky_ground_ms);
+  out->set_jigsaw_ms(timings.stages.jigsaw_ms);
+  out->set_saliency_ms(timings.stages.saliency_ms);
+  out->set_decide_ms(timings.decide_ms);
+  out->set_store_ms(timings.store_ms);
+  out->set_queue_ms(timings.queue_ms);
+  out->set_total_ms(timings.total_ms);
+}
+
+void ToProto(const FrameOutcome& outcome, v1::SubmitImageResponse* out) {
+  out->set_scene_id(outcome.scene.value);
+  out->set_new_place(outcome.loops.empty());
+  for (const LoopRecord& record : outcome.loops) ToProto(record.loop, record.id, out->add_loops());
+  ToProto(outcome.counts, out->mutable_counts());
+  ToProto(outcome.timings, out->mutable_timings());
+}
+
+void ToProto(const QueryOutcome& outcome, v1::QueryPlaceResponse* out) {
+  for (const Loop& loop : outcome.candidates) ToProto(loop, 0, out->add_candidates());
+  ToProto(outcome.counts, out->mutable_counts());
+  ToProto(outcome.timings, out->mutable_timings());
+}
+
+void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResponse* out) {
+  const SceneSummary& s = scene.summary;
+  out->set_scene_id(s.id.value);
+  out->set_robot_id(s.robot.value);
+  out->set_capture_time_us(ToMicros(s.capture_time));
+  out->set_receive_time_us(ToMicros(s.receive_time));
+  out->set_width(s.image_size.width);
+  out->set_height(s.image_size.height);
+  out->set_sift_keypoints(s.sift_total);
+  out->set_stored_descriptors(s.stored_descriptors);
+  for (const ObjectSummary& o : scene.objects) {
+    v1::SceneObject* object = out->add_objects();
+    object->set_index(o.index);
+    v1::Box* box = object->mutable_box();
+    box->set_x(o.bbox.x);
+    box->set_y(o.bbox.y);
+    box->set_width(o.bbox.width);
+    box->set_height(o.bbox.height);
+    object->set_area(o.area);
+    object->set_saliency(o.saliency);
+    object->set_sift_count(o.sift_count);
+    object->set_index_object(o.index_object);
+    if (o.landmark) {
+      object->set_landmark_scene_id(o.landmark->scene.value);
+      object->set_landmark_object(o.landmark->index);
+    }
+  }
+  if (include_thumbnail) {
+    out->set_thumbnail_jpeg(std::string(scene.thumbnail_jpeg.begin(), scene.thumbnail_jpeg.end()));
+  }
+}
+
+LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id) {
+  LoopFilter filter;
+  if (!request.robot_id().empty()) filter.robot = RobotId{request.robot_id()};
+  if (request.since_us() > 0) filter.since = ToSeconds(request.since_us());
+  if (request.until_us() > 0) filter.until = ToSeconds(request.until_us());
+  filter.after_id = after_id;
+  filter.limit = request.page_size() > 0 ? request.page_size() : kDefaultPageSize;
+  return filter;
+}
+
+}  // namespace placerec::server

@@ -1,0 +1,37 @@
+// The one place where core and storage values become wire messages and
+// back (style.md: "convert, in one conversion file"), and where a core
+// Status becomes a grpc::Status.
+//
+// Thread-safe (pure functions).
+#pragma once
+
+#include <cstdint>
+
+#include <grpcpp/support/status.h>
+
+#include "core/status.h"
+#include "placerec/v1/placerec.pb.h"
+#include "server/frame_processor.h"
+#include "storage/store.h"
+
+namespace placerec::server {
+
+// Seconds (double) <-> microseconds (int64) on the wire.
+std::int64_t ToMicros(double seconds);
+double ToSeconds(std::int64_t micros);
+
+// The same code, the message bounded in length (a client sees at most ~1 KB).
+grpc::Status ToGrpcStatus(const Status& status);
+
+void ToProto(const Loop& loop, std::int64_t loop_id, v1::LoopMatch* out);
+void ToProto(const LoopRecord& record, v1::LoopEvent* out);
+void ToProto(const FrameCounts& counts, v1::FrameCounts* out);
+void ToProto(const FrameTimings& timings, v1::StageTimings* out);
+void ToProto(const FrameOutcome& outcome, v1::SubmitImageResponse* out);
+void ToProto(const QueryOutcome& outcome, v1::QueryPlaceResponse* out);
+void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResponse* out);
+
+// A ListLoops request as a store filter (after_id from the page token).
+LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id);
+
+}  // namespace placerec::server

@@ -1,0 +1,18 @@
+// Server transport credentials from the options: TLS with the server's
+// certificate, mutual TLS when a client CA is given, or plaintext only when
+// --insecure asked for it.
+#pragma once
+
+#include <memory>
+
+#include <grpcpp/security/server_credentials.h>
+
+#include "core/status.h"
+#include "server/server_options.h"
+
+namespace placerec::server {
+
+// InvalidArgument when a PEM file cannot be read.
+Result<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const ServerOptions& options);
+
+}  // namespace placerec::server

@@ -1,0 +1,269 @@
+#include "server/frame_processor.h"
+
+#include <spdlog/spdlog.h>
+
+#include <span>
+
+namespace placerec::server {
+namespace {
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+FrameCounts CountsOf(const SceneDescription& scene) {
+  FrameCounts counts;
+  counts.sift_keypoints = scene.sift_total;
+  counts.regions = static_cast<int>(scene.regions.size());
+  counts.salient_objects = static_cast<int>(scene.salient_objects.size());
+  counts.stored_descriptors = scene.sift_kept;
+  return counts;
+}
+
+Status Unavailable() { return Status(StatusCode::kUnavailable, "the server is shutting down"); }
+
+}  // namespace
+
+bool CallerState::Gone() const { return Clock::now() > deadline || (cancelled && cancelled()); }
+
+Status CallerState::GoneStatus() const {
+  if (Clock::now() > deadline) return Status(StatusCode::kDeadlineExceeded, "the caller's deadline passed; frame dropped");
+  return Status(StatusCode::kCancelled, "the caller went away; frame dropped");
+}
+
+struct FrameProcessor::Described {
+  SceneDescription scene;
+  std::vector<std::uint8_t> thumbnail;
+};
+
+// A robot's frames, decided in admission order: tickets are handed out at
+// admission; a frame whose pipeline finished waits in `ready` until every
+// earlier ticket of the robot is done.
+struct FrameProcessor::RobotLane {
+  struct Ready {
+    FrameRequest request;
+    Result<Described> described;
+    FrameCallback done;
+    double queue_ms = 0.0;
+  };
+  std::uint64_t next_ticket = 0;  // guarded by FrameProcessor::mutex_
+  std::mutex mutex;
+  std::map<std::uint64_t, Ready> ready;  // guarded by mutex
+  std::uint64_t next_to_decide = 0;      // guarded by mutex
+  bool draining = false;                 // a worker is deciding this robot's frames; guarded by mutex
+};
+
+FrameProcessor::FrameProcessor(const FrameProcessorOptions& options, PlaceDatabase& database, Store& store,
+                               LoopListener on_loops)
+    : options_(options),
+      capacity_(options.worker_threads + options.queue_depth),
+      database_(database),
+      store_(store),
+      on_loops_(std::move(on_loops)) {
+  workers_.reserve(static_cast<std::size_t>(options.worker_threads));
+  for (int i = 0; i < options.worker_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+}
+
+FrameProcessor::~FrameProcessor() { Shutdown(Clock::now()); }
+
+Status FrameProcessor::Admit(const std::function<Task()>& make_task) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!accepting_) return Unavailable();
+    if (in_flight_ >= capacity_) {
+      return ResourceExhaustedError("the server is at capacity (" + std::to_string(capacity_) +
+                                    " frames in flight); retry later");
+    }
+    ++in_flight_;
+    queue_.push_back(make_task());
+  }
+  work_ready_.notify_one();
+  return Status::Ok();
+}
+
+Status FrameProcessor::SubmitFrame(FrameRequest request, FrameCallback done) {
+  // Runs under mutex_, so tickets follow admission order.
+  return Admit([&]() -> Task {
+    std::shared_ptr<RobotLane>& slot = lanes_[request.robot.value];
+    if (!slot) slot = std::make_shared<RobotLane>();
+    const std::uint64_t ticket = slot->next_ticket++;
+    return [this, ticket, lane = slot, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
+      RunFrame(p, ticket, lane, std::move(request), std::move(done));
+    };
+  });
+}
+
+Status FrameProcessor::SubmitQuery(QueryRequest request, QueryCallback done) {
+  return Admit([&]() -> Task {
+    return [this, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
+      RunQuery(p, std::move(request), std::move(done));
+    };
+  });
+}
+
+void FrameProcessor::WorkerLoop() {
+  Pipeline pipeline(options_.pipeline);
+  for (;;) {
+    Task task;
+    {
+      std::unique_lock lock(mutex_);
+      work_ready_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping and nothing left: every admitted task has run
+      task = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    task(pipeline);
+  }
+}
+
+void FrameProcessor::Finished() {
+  std::lock_guard lock(mutex_);
+  --in_flight_;
+  if (in_flight_ == 0) idle_.notify_all();
+}
+
+Result<FrameProcessor::Described> FrameProcessor::Describe(Pipeline& pipeline, const std::string& image,
+                                                           bool want_thumbnail) const {
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(image.data()), image.size());
+  cv::Mat decoded;
+  Result<SceneDescription> scene = pipeline.DescribeEncoded(bytes, want_thumbnail ? &decoded : nullptr);
+  if (!scene.ok()) return scene.status();
+  Described described{std::move(*scene), {}};
+  if (want_thumbnail) {
+    Result<std::vector<std::uint8_t>> thumbnail = EncodeThumbnail(decoded, options_.thumbnail);
+    // A thumbnail is for operators only: a frame is never refused for it.
+    if (thumbnail.ok()) {
+      described.thumbnail = std::move(*thumbnail);
+    } else {
+      spdlog::warn("no thumbnail for a frame: {}", thumbnail.status().ToString());
+    }
+  }
+  return described;
+}
+
+void FrameProcessor::RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
+                              FrameRequest request, FrameCallback done) {
+  const double queue_ms = MsSince(request.received);
+  Result<Described> described = Unavailable();
+  if (abandon_) {
+    described = Unavailable();
+  } else if (request.caller.Gone()) {
+    described = request.caller.GoneStatus();
+  } else {
+    described = Describe(pipeline, request.image, options_.thumbnails);
+  }
+  request.image.clear();
+  request.image.shrink_to_fit();
+  {
+    std::lock_guard lock(lane->mutex);
+    lane->ready.emplace(ticket,
+                        RobotLane::Ready{std::move(request), std::move(described), std::move(done), queue_ms});
+  }
+  DrainLane(*lane);
+}
+
+void FrameProcessor::DrainLane(RobotLane& lane) {
+  std::unique_lock lock(lane.mutex);
+  if (lane.draining) return;
+  lane.draining = true;
+  for (;;) {
+    const auto it = lane.ready.find(lane.next_to_decide);
+    if (it == lane.ready.end()) break;
+    RobotLane::Ready ready = std::move(it->second);
+    lane.ready.erase(it);
+    ++lane.next_to_decide;
+    lock.unlock();
+    Result<FrameOutcome> outcome = ready.described.ok() ? DecideStoreApply(ready.request, *ready.described)
+                                                        : Result<FrameOutcome>(ready.described.status());
+    if (outcome.ok()) outcome->timings.queue_ms = ready.queue_ms;
+    ready.done(std::move(outcome));
+    Finished();
+    lock.lock();
+  }
+  lane.draining = false;
+}
+
+Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Described& described) {
+  if (abandon_) return Unavailable();
+  if (request.caller.Gone()) return request.caller.GoneStatus();
+  if (const std::optional<double> last = database_.LastCaptureTime(request.robot);
+      last && request.capture_time < *last) {
+    return InvalidArgumentError("capture time " + std::to_string(request.capture_time) +
+                                " s is earlier than this robot's previous frame (" + std::to_string(*last) + " s)");
+  }
+  FrameOutcome outcome;
+  outcome.counts = CountsOf(described.scene);
+  outcome.timings.stages = described.scene.timings;
+  const Clock::time_point decide_start = Clock::now();
+  Result<Decision> decision = database_.Decide(described.scene, request.robot, request.capture_time);
+  if (!decision.ok()) return decision.status();
+  outcome.timings.decide_ms = MsSince(decide_start);
+  outcome.scene = decision->scene.id;
+  outcome.counts.index_objects = decision->stats.index_objects;
+
+  const Clock::time_point store_start = Clock::now();
+  Result<FrameWritten> written =
+      store_.WriteFrame(FrameRecord{*decision, request.receive_time, std::move(described.thumbnail)});
+  outcome.timings.store_ms = MsSince(store_start);
+  if (!written.ok()) {
+    spdlog::error("frame of robot {} not stored: {}", request.robot.value, written.status().ToString());
+    return written.status();
+  }
+  database_.Apply(*decision);
+  outcome.loops = std::move(written->loops);
+  if (on_loops_) on_loops_(outcome.loops);
+  outcome.timings.total_ms = MsSince(request.received);
+  return outcome;
+}
+
+void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
+  const Clock::time_point start = Clock::now();
+  Result<QueryOutcome> outcome = Unavailable();
+  if (abandon_) {
+    outcome = Unavailable();
+  } else if (request.caller.Gone()) {
+    outcome = request.caller.GoneStatus();
+  } else if (Result<Described> described = Describe(pipeline, request.image, false); !described.ok()) {
+    outcome = described.status();
+  } else {
+    QueryOutcome q;
+    q.counts = CountsOf(described->scene);
+    q.timings.stages = described->scene.timings;
+    q.timings.queue_ms = std::chrono::duration<double, std::milli>(start - request.received).count();
+    const Clock::time_point decide_start = Clock::now();
+    Result<std::vector<Loop>> candidates = database_.Query(described->scene, request.max_results);
+    q.timings.decide_ms = MsSince(decide_start);
+    q.timings.total_ms = MsSince(request.received);
+    if (candidates.ok()) {
+      q.candidates = std::move(*candidates);
+      outcome = std::move(q);
+    } else {
+      outcome = candidates.status();
+    }
+  }
+  done(std::move(outcome));
+  Finished();
+}
+
+void FrameProcessor::Shutdown(Clock::time_point deadline) {
+  {
+    std::unique_lock lock(mutex_);
+    accepting_ = false;
+    if (!idle_.wait_until(lock, deadline, [&] { return in_flight_ == 0; })) {
+      spdlog::warn("shutdown: {} frames still in flight at the deadline; failing them", in_flight_);
+      abandon_ = true;
+    }
+    stopping_ = true;
+  }
+  work_ready_.notify_all();
+  for (std::thread& worker : workers_) {
+    if (worker.joinable()) worker.join();
+  }
+}
+
+int FrameProcessor::in_flight() const {
+  std::lock_guard lock(mutex_);
+  return in_flight_;
+}
+
+}  // namespace placerec::server

@@ -1,0 +1,94 @@
+#include "server/metrics.h"
+
+#include <exception>
+
+namespace placerec::server {
+namespace {
+
+// From 1 ms to ~16 s: a frame takes ~150 ms on one core, a burst queues it.
+prometheus::Histogram::BucketBoundaries SecondsBuckets() {
+  return {0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 4, 8, 16};
+}
+
+const char* CodeName(grpc::StatusCode code) {
+  return StatusCodeName(static_cast<StatusCode>(code));
+}
+
+}  // namespace
+
+Metrics::Metrics()
+    : registry_(std::make_shared<prometheus::Registry>()),
+      requests_(prometheus::BuildCounter()
+                    .Name("placerec_requests_total")
+                    .Help("RPCs answered, by method and status code")
+                    .Register(*registry_)),
+      request_seconds_(prometheus::BuildHistogram()
+                           .Name("placerec_request_seconds")
+                           .Help("RPC latency from receipt to answer, by method")
+                           .Register(*registry_)),
+      stage_seconds_(prometheus::BuildHistogram()
+                         .Name("placerec_stage_seconds")
+                         .Help("Time per frame in each pipeline stage, queue, decision and commit")
+                         .Register(*registry_)),
+      commit_seconds_(prometheus::BuildHistogram()
+                          .Name("placerec_commit_seconds")
+                          .Help("Time a frame waited for its database commit")
+                          .Register(*registry_)
+                          .Add({}, SecondsBuckets())),
+      queue_depth_(prometheus::BuildGauge()
+                       .Name("placerec_frames_in_flight")
+                       .Help("Frames and queries admitted and not yet answered")
+                       .Register(*registry_)
+                       .Add({})),
+      index_(prometheus::BuildGauge()
+                 .Name("placerec_index")
+                 .Help("What the in-memory index holds, by kind")
+                 .Register(*registry_)) {}
+
+Metrics::~Metrics() = default;
+
+Status Metrics::Serve(const std::string& address) {
+  try {
+    exposer_ = std::make_unique<prometheus::Exposer>(address);
+    exposer_->RegisterCollectable(registry_);
+    return Status::Ok();
+  } catch (const std::exception& e) {
+    return Status(StatusCode::kUnavailable, "metrics: cannot listen on " + address + ": " + e.what());
+  }
+}
+
+std::string Metrics::bound_address() const {
+  if (!exposer_) return {};
+  std::string out;
+  for (const int port : exposer_->GetListeningPorts()) out += (out.empty() ? "" : ",") + std::to_string(port);
+  return out;
+}
+
+void Metrics::RecordRequest(std::string_view method, grpc::StatusCode code, double seconds) {
+  const std::string name(method);
+  requests_.Add({{"method", name}, {"code", CodeName(code)}}).Increment();
+  request_seconds_.Add({{"method", name}}, SecondsBuckets()).Observe(seconds);
+}
+
+void Metrics::RecordFrame(const FrameTimings& t) {
+  const std::pair<const char*, double> stages[] = {
+      {"decode", t.stages.decode_ms},         {"sift", t.stages.sift_ms},
+      {"superpixels", t.stages.superpixels_ms}, {"graph", t.stages.graph_ms},
+      {"sky_ground", t.stages.sky_ground_ms}, {"jigsaw", t.stages.jigsaw_ms},
+      {"saliency", t.stages.saliency_ms},     {"queue", t.queue_ms},
+      {"decide", t.decide_ms},                {"store", t.store_ms}};
+  for (const auto& [stage, ms] : stages) stage_seconds_.Add({{"stage", stage}}, SecondsBuckets()).Observe(ms * 1e-3);
+  commit_seconds_.Observe(t.store_ms * 1e-3);
+}
+
+void Metrics::RecordQueueDepth(int in_flight) { queue_depth_.Set(in_flight); }
+
+void Metrics::RecordIndex(const PlaceDatabaseStats& s) {
+  index_.Add({{"kind", "scenes"}}).Set(static_cast<double>(s.scenes));
+  index_.Add({{"kind", "objects"}}).Set(static_cast<double>(s.objects));
+  index_.Add({{"kind", "descriptors"}}).Set(static_cast<double>(s.descriptors));
+  index_.Add({{"kind", "landmarks"}}).Set(static_cast<double>(s.landmarks));
+  index_.Add({{"kind", "memory_bytes"}}).Set(static_cast<double>(s.memory_bytes));
+}
+
+}  // namespace placerec::server

@@ -1,0 +1,118 @@
+#include "server/server_options.h"
+
+#include <CLI/CLI.hpp>
+
+#include "clients/database_flags.h"
+#include "clients/pipeline_flags.h"
+
+namespace placerec::server {
+namespace {
+
+void AddNetworkFlags(CLI::App& app, ServerOptions& o) {
+  app.add_option("--listen", o.listen, "gRPC address to listen on (HOST:PORT; port 0 picks one)")->capture_default_str();
+  app.add_option("--port-file", o.port_file, "Write the bound HOST:PORT here once serving");
+  app.add_option("--metrics-listen", o.metrics_listen, "Prometheus /metrics address; empty turns metrics off")
+      ->capture_default_str();
+  app.add_flag("--reflection", o.reflection, "Serve gRPC server reflection");
+  app.add_flag("--insecure", o.insecure, "Serve plaintext without TLS (logged as a warning)");
+  app.add_option("--tls-cert", o.tls.cert_file, "Server certificate chain, PEM")->check(CLI::ExistingFile);
+  app.add_option("--tls-key", o.tls.key_file, "Server private key, PEM")->check(CLI::ExistingFile);
+  app.add_option("--tls-client-ca", o.tls.client_ca_file, "Require client certificates signed by this CA (mTLS)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tokens", o.tokens_file, "Bearer tokens: 'TOKEN NAME ROLE' per line, roles robot|operator")
+      ->check(CLI::ExistingFile);
+}
+
+void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
+  app.add_option("--workers", o.worker_threads, "Frames processed in parallel")->capture_default_str();
+  app.add_option("--queue-depth", o.queue_depth, "Frames admitted beyond those in workers")->capture_default_str();
+  app.add_option("--stream-window", o.stream_window, "Frames of one stream in flight")->capture_default_str();
+  app.add_option("--max-message-bytes", o.max_message_bytes, "Largest request message")->capture_default_str();
+  app.add_option("--max-image-bytes", o.pipeline.limits.max_bytes, "Largest encoded image")->capture_default_str();
+  app.add_option("--max-image-side", o.pipeline.limits.max_side, "Largest image width or height")
+      ->capture_default_str();
+  app.add_option("--max-image-pixels", o.pipeline.limits.max_pixels, "Largest width x height")->capture_default_str();
+  app.add_option("--max-future-skew", o.max_future_skew_s, "Seconds a capture time may be ahead of the server clock")
+      ->capture_default_str();
+  app.add_option("--watch-buffer", o.watch_buffer, "Loops a slow watcher may fall behind")->capture_default_str();
+  app.add_option("--shutdown-grace", o.shutdown_grace_s, "Seconds in-flight frames get on SIGTERM")
+      ->capture_default_str();
+}
+
+void AddStorageFlags(CLI::App& app, ServerOptions& o) {
+  app.add_option("--db", o.store.path, "SQLite database file (created when absent)")->capture_default_str();
+  app.add_option("--sync", o.store.sync, "full: acknowledged frames survive power loss; normal: only a crash")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, SyncMode>{{"full", SyncMode::kFull},
+                                                                          {"normal", SyncMode::kNormal}},
+                                          CLI::ignore_case));
+  app.add_flag("--integrity-check", o.store.full_integrity_check,
+               "Full integrity_check at start-up instead of quick_check");
+  app.add_option("--max-frames-per-commit", o.store.max_frames_per_transaction, "Group commit bound")
+      ->capture_default_str();
+  app.add_flag("!--no-thumbnails", o.thumbnails, "Do not keep a JPEG thumbnail per scene");
+  app.add_option("--thumbnail-side", o.thumbnail.max_side, "Thumbnail longer side, pixels")->capture_default_str();
+  app.add_option("--log-level", o.log_level, "trace|debug|info|warn|error|critical|off (SPDLOG_LEVEL overrides)")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+Status ServerOptions::Validate() const {
+  if (listen.empty()) return InvalidArgumentError("--listen is empty");
+  if (worker_threads < 1 || worker_threads > 256) return InvalidArgumentError("--workers must be in [1, 256]");
+  if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
+  if (stream_window < 1 || stream_window > 64) return InvalidArgumentError("--stream-window must be in [1, 64]");
+  if (max_message_bytes < 1024 || max_message_bytes > (1LL << 31) - 1) {
+    return InvalidArgumentError("--max-message-bytes must be in [1024, 2^31)");
+  }
+  if (static_cast<std::int64_t>(pipeline.limits.max_bytes) > max_message_bytes) {
+    return InvalidArgumentError("--max-image-bytes must not exceed --max-message-bytes");
+  }
+  if (!(max_future_skew_s >= 0.0)) return InvalidArgumentError("--max-future-skew must be >= 0");
+  if (watch_buffer < 1) return InvalidArgumentError("--watch-buffer must be >= 1");
+  if (!(shutdown_grace_s >= 0.0)) return InvalidArgumentError("--shutdown-grace must be >= 0");
+  if (insecure == !tls.cert_file.empty()) {
+    return InvalidArgumentError("give either --tls-cert and --tls-key, or --insecure (plaintext) explicitly");
+  }
+  if (tls.cert_file.empty() != tls.key_file.empty()) {
+    return InvalidArgumentError("--tls-cert and --tls-key go together");
+  }
+  if (!tls.client_ca_file.empty() && tls.cert_file.empty()) {
+    return InvalidArgumentError("--tls-client-ca needs --tls-cert and --tls-key");
+  }
+  if (Status s = pipeline.Validate(); !s.ok()) return s;
+  if (Status s = database.Validate(); !s.ok()) return s;
+  if (Status s = store.Validate(); !s.ok()) return s;
+  return thumbnail.Validate();
+}
+
+Result<ServerOptions> ParseServerOptions(int argc, char** argv) {
+  ServerOptions options;
+  options.store.path = "placerec.db";
+  CLI::App app{"placerec-server: object-based place recognition and loop closing for robot fleets"};
+  app.set_config("--config", "", "Read options from this INI/TOML file (names as on the command line)");
+  AddNetworkFlags(app, options);
+  AddCapacityFlags(app, options);
+  AddStorageFlags(app, options);
+  cli::PipelineFlags pipeline_flags;
+  cli::DatabaseFlags database_flags;
+  pipeline_flags.Register(app);
+  database_flags.Register(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    app.exit(e);
+    return Status(StatusCode::kCancelled, "help");
+  } catch (const CLI::ParseError& e) {
+    return InvalidArgumentError(e.what());
+  }
+  if (Status s = pipeline_flags.Resolve(); !s.ok()) return s;
+  const ImageLimits limits = options.pipeline.limits;
+  options.pipeline = pipeline_flags.options;
+  options.pipeline.limits = limits;
+  options.database = database_flags.options;
+  if (Status s = options.Validate(); !s.ok()) return s;
+  return options;
+}
+
+}  // namespace placerec::server

@@ -1,0 +1,58 @@
+// Everything placerec-server can be told, from the command line or a config
+// file (INI/TOML, the same names without the leading dashes).
+//
+//   Result<ServerOptions> options = ParseServerOptions(argc, argv);
+//
+// Thread-compatible value type.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/image_decode.h"
+#include "core/pipeline.h"
+#include "core/place_database.h"
+#include "core/status.h"
+#include "core/thumbnail.h"
+#include "storage/store.h"
+
+namespace placerec::server {
+
+struct TlsOptions {
+  std::string cert_file;       // server certificate chain (PEM); TLS when set
+  std::string key_file;        // its private key (PEM)
+  std::string client_ca_file;  // mutual TLS: client certificates must be signed by this CA
+};
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";   // gRPC address; loopback by default
+  std::string port_file;                    // when set: "HOST:PORT\n" written there once serving (tests use port 0)
+  std::string metrics_listen = "127.0.0.1:9464";  // Prometheus /metrics; empty turns it off
+  bool reflection = false;                  // gRPC server reflection (grpcurl, grpc_cli)
+  bool insecure = false;                    // plaintext without TLS; must be asked for explicitly
+  TlsOptions tls;
+  std::string tokens_file;                  // "TOKEN NAME ROLE" lines; no file: no per-call authentication
+  int worker_threads = 2;                   // frames processed in parallel: one per core on the 2-core target
+  int queue_depth = 8;                      // frames admitted beyond the ones in workers; more get RESOURCE_EXHAUSTED
+  int stream_window = 2;                    // frames of one stream in flight at once (flow control)
+  std::int64_t max_message_bytes = 20 << 20;  // largest gRPC message accepted (an image plus a little)
+  double max_future_skew_s = 86400.0;       // capture times further ahead of the server clock are refused
+  int watch_buffer = 1024;                  // loops a slow WatchLoops client may fall behind before it is ended
+  double shutdown_grace_s = 10.0;           // SIGTERM: in-flight frames get this long to finish
+  std::string log_level = "info";           // spdlog level; SPDLOG_LEVEL in the environment overrides it
+  PipelineOptions pipeline;                 // the core pipeline (limits are the image limits)
+  PlaceDatabaseOptions database;            // the place database
+  SqliteStoreOptions store;                 // the SQLite mirror; store.path is --db
+  bool thumbnails = true;                   // keep a small JPEG per scene for operators
+  ThumbnailOptions thumbnail;
+
+  Status Validate() const;
+};
+
+// Parses argv (and --config FILE). On --help, prints the help and returns
+// a Status with code kCancelled (exit 0); on a bad option, InvalidArgument
+// with CLI11's message (exit 2).
+Result<ServerOptions> ParseServerOptions(int argc, char** argv);
+
+}  // namespace placerec::server

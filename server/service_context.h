@@ -1,0 +1,38 @@
+// What every RPC handler of the service shares: the core, the store, the
+// loop feed, the metrics and the request limits. Owned by main(); outlives
+// the gRPC server.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+#include "core/place_database.h"
+#include "server/frame_processor.h"
+#include "server/loop_feed.h"
+#include "server/metrics.h"
+#include "server/validation.h"
+#include "storage/store.h"
+
+namespace placerec::server {
+
+struct ServiceContext {
+  FrameProcessor& processor;
+  PlaceDatabase& database;
+  Store& store;
+  LoopFeed& feed;
+  Metrics& metrics;
+  RequestLimits limits;
+  int stream_window = 2;   // frames of one stream in flight
+  int watch_buffer = 1024; // loops a watcher may fall behind
+  std::int64_t max_message_bytes = 0;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+};
+
+// Seconds since the Unix epoch, now.
+double WallSeconds();
+std::int64_t WallMicros();
+
+// A gRPC deadline as a steady-clock one (max when the caller set none).
+Clock::time_point SteadyDeadline(std::chrono::system_clock::time_point deadline);
+
+}  // namespace placerec::server

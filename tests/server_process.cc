@@ -1,0 +1,134 @@
+#include "tests/server_process.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace placerec::testing {
+namespace fs = std::filesystem;
+
+namespace {
+
+bool HasFlag(const std::vector<std::string>& args, const std::string& flag) {
+  return std::find(args.begin(), args.end(), flag) != args.end();
+}
+
+fs::path FreshTempDir() {
+  std::random_device rd;
+  const fs::path dir = fs::temp_directory_path() / ("placerec-server-" + std::to_string(getpid()) + "-" +
+                                                    std::to_string(rd()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string ReadWholeFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int ExitCodeOf(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return -1;
+}
+
+}  // namespace
+
+fs::path ServerBinary() {
+  const fs::path self = fs::read_symlink("/proc/self/exe");
+  return self.parent_path() / "placerec-server";
+}
+
+ServerProcess::~ServerProcess() {
+  Kill();
+  std::error_code ignored;
+  if (!dir_.empty()) fs::remove_all(dir_, ignored);
+}
+
+bool ServerProcess::Start(std::vector<std::string> args, std::chrono::milliseconds timeout) {
+  if (dir_.empty()) dir_ = FreshTempDir();
+  const fs::path port_file = dir_ / "port";
+  fs::remove(port_file);
+  if (!HasFlag(args, "--listen")) args.insert(args.end(), {"--listen", "127.0.0.1:0"});
+  if (!HasFlag(args, "--insecure") && !HasFlag(args, "--tls-cert")) args.push_back("--insecure");
+  args.insert(args.end(), {"--port-file", port_file.string()});
+  std::string binary = ServerBinary().string();
+  const std::string log_path = (dir_ / "server.log").string();
+
+  std::vector<char*> argv;
+  argv.push_back(binary.data());
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  pid_ = fork();
+  if (pid_ < 0) return false;
+  if (pid_ == 0) {
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDERR_FILENO);
+      dup2(fd, STDOUT_FILENO);
+    }
+    execv(binary.c_str(), argv.data());
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return false;
+    }
+    const std::string port = ReadWholeFile(port_file);
+    if (!port.empty() && port.back() == '\n') {
+      address_ = port.substr(0, port.size() - 1);
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  Kill();
+  return false;
+}
+
+int ServerProcess::Wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return ExitCodeOf(status);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return ExitCodeOf(status);
+}
+
+int ServerProcess::Terminate(std::chrono::milliseconds timeout) {
+  if (pid_ <= 0) return -1;
+  kill(pid_, SIGTERM);
+  return Wait(timeout);
+}
+
+void ServerProcess::Kill() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+std::string ServerProcess::log() const { return dir_.empty() ? std::string() : ReadWholeFile(dir_ / "server.log"); }
+
+}  // namespace placerec::testing
