@@ -8,12 +8,50 @@ add_library(placerec_cli_support STATIC
 target_link_libraries(placerec_cli_support PUBLIC placerec_core CLI11::CLI11)
 target_compile_options(placerec_cli_support PRIVATE ${PLACEREC_WARNINGS})
 
+# Shared by the networked subcommands and placerec-load: the connection flags
+# and channel, the StreamFrames reactor, and the JSON/text forms of the wire
+# messages.
+add_library(placerec_client_support STATIC
+  grpc_client.cc
+  frame_stream.cc
+  file_io.cc
+  interrupt.cc
+  loop_listing.cc
+  proto_output.cc
+  time_text.cc
+)
+target_link_libraries(placerec_client_support PUBLIC placerec_proto placerec_health_proto placerec_cli_support)
+target_compile_options(placerec_client_support PRIVATE ${PLACEREC_WARNINGS})
+
 add_executable(placerec
   placerec_main.cc
   segment_command.cc
   eval_command.cc
   fig6_plot.cc
   progress_bar.cc
+  submit_command.cc
+  submit_report.cc
+  query_command.cc
+  loops_command.cc
+  stats_command.cc
+  scene_command.cc
+  show_loop_command.cc
+  loop_drawing.cc
+  health_command.cc
 )
-target_link_libraries(placerec PRIVATE placerec_cli_support spdlog::spdlog)
+target_link_libraries(placerec PRIVATE placerec_client_support placerec_cli_support spdlog::spdlog)
 target_compile_options(placerec PRIVATE ${PLACEREC_WARNINGS})
+
+# placerec-load: the load generator (clients/load/).
+add_library(placerec_load_support STATIC
+  load/load_options.cc
+  load/load_tally.cc
+  load/robot_load.cc
+  load/load_report.cc
+)
+target_link_libraries(placerec_load_support PUBLIC placerec_client_support)
+target_compile_options(placerec_load_support PRIVATE ${PLACEREC_WARNINGS})
+
+add_executable(placerec-load load/load_main.cc)
+target_link_libraries(placerec-load PRIVATE placerec_load_support)
+target_compile_options(placerec-load PRIVATE ${PLACEREC_WARNINGS})

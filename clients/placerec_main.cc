@@ -1,5 +1,6 @@
 // placerec: the command-line program. Offline subcommands run the core
-// pipeline on local files; every subcommand has --help.
+// pipeline on local files, networked ones talk to a placerec-server; every
+// subcommand has --help.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -11,6 +12,13 @@ int main(int argc, char** argv) {
   int exit_code = placerec::cli::kExitOk;
   placerec::cli::AddSegmentCommand(app, exit_code);
   placerec::cli::AddEvalCommand(app, exit_code);
+  placerec::cli::AddSubmitCommand(app, exit_code);
+  placerec::cli::AddQueryCommand(app, exit_code);
+  placerec::cli::AddLoopsCommand(app, exit_code);
+  placerec::cli::AddStatsCommand(app, exit_code);
+  placerec::cli::AddSceneCommand(app, exit_code);
+  placerec::cli::AddShowLoopCommand(app, exit_code);
+  placerec::cli::AddHealthCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -14,9 +14,11 @@ add_library(placerec_core
   pipeline.cc
   sequence.cc
   evaluation.cc
+  descriptor_distance.cc
   object_matcher.cc
   landmark_index.cc
   place_database.cc
+  thumbnail.cc
   sift_database.cc
 )
 target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})

@@ -1,10 +1,18 @@
 // Object matching: two objects match when enough of their SIFT descriptors
 // correspond under Lowe's ratio test [2].
 //
-//   SceneMatch m = MatchSceneObjects(scene_c.objects, scene_m.objects, options);
-//   for (const ObjectPair& p : m.pairs) ...   // one-to-one, most correspondences first
+//   SceneMatcher matcher(scene_c.objects, options);  // c prepared once
+//   for (const StoredScene& m : candidates) {
+//     SceneMatch match = matcher.Match(m.objects);
+//     for (const ObjectPair& p : match.pairs) ...   // one-to-one, most correspondences first
+//   }
 //
-// Thread-safe (pure functions; OpenCV's matcher is created per call).
+// Nearest neighbours are exact integer squared distances on the CV_8U
+// descriptors (core/descriptor_distance.h): the same correspondences as
+// OpenCV's BFMatcher on the descriptors as floats.
+//
+// Thread-safe: the functions are pure, and SceneMatcher::Match is const and
+// uses only its own locals, so one matcher may serve many threads.
 #pragma once
 
 #include <span>
@@ -12,6 +20,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/descriptor_distance.h"
 #include "core/place_types.h"
 #include "core/status.h"
 
@@ -42,8 +51,9 @@ struct ObjectMatchOptions {
 };
 
 // The ratio-test correspondences of `query` (rows) in `train`, as (query row,
-// train row) pairs. Both CV_8U or CV_32F with 128 columns; fewer than two
-// train rows give none (the ratio test needs a second neighbour).
+// train row) pairs with their L2 distance, in query row order. Both CV_8U
+// with 128 columns; fewer than two train rows give none (the ratio test
+// needs a second neighbour).
 std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& train,
                                          const ObjectMatchOptions& options);
 
@@ -52,11 +62,6 @@ std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& tr
 int ObjectCorrespondences(const StoredObject& a, const StoredObject& b,
                           const ObjectMatchOptions& options);
 
-// Every object of one scene against every object of another, done as one
-// descriptor matching of all of a's descriptors against all of b's (so the
-// ratio test runs against the whole other scene), then the correspondences
-// are counted per object pair and the pairs chosen one-to-one, most
-// correspondences first.
 struct SceneMatch {
   std::vector<ObjectPair> pairs;
   // Keypoint positions of the correspondences inside the chosen pairs:
@@ -64,6 +69,36 @@ struct SceneMatch {
   std::vector<cv::Point2f> points_query;
   std::vector<cv::Point2f> points_other;
 };
+
+// Every descriptor of a list of objects, stacked object by object.
+struct StackedDescriptors {
+  explicit StackedDescriptors(std::span<const StoredObject> objects);
+
+  DescriptorRows rows;
+  std::vector<int> object_of_row;  // row -> index of its object in the list
+  std::vector<int> row_in_object;  // row -> row in that object's descriptors
+};
+
+// Every object of one scene against every object of another, done as one
+// descriptor matching of all of the query scene's descriptors against all of
+// the other's (so the ratio test runs against the whole other scene), then
+// the correspondences are counted per object pair and the pairs chosen one
+// to one, most correspondences first (Section III.C step 5 compares O_c with
+// O_m this way). The query scene's descriptors are stacked and widened once,
+// for all the scenes it is matched with; the objects must outlive the matcher.
+class SceneMatcher {
+ public:
+  SceneMatcher(std::span<const StoredObject> query, const ObjectMatchOptions& options);
+
+  SceneMatch Match(std::span<const StoredObject> other) const;
+
+ private:
+  std::span<const StoredObject> query_;
+  ObjectMatchOptions options_;
+  StackedDescriptors stacked_;  // query_'s descriptors
+};
+
+// One scene against one other: SceneMatcher(a, options).Match(b).
 SceneMatch MatchSceneObjects(std::span<const StoredObject> a, std::span<const StoredObject> b,
                              const ObjectMatchOptions& options);
 

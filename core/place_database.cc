@@ -178,13 +178,14 @@ int PlaceDatabase::GeometricInliers(const SceneMatch& match) const {
 // Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
 // O_c get matched with O_m and there is a big difference between t_c and
 // t_m, then detect a loop".
-std::optional<Loop> PlaceDatabase::CompareScenes(const StoredScene& c, const StoredScene& m) const {
+std::optional<Loop> PlaceDatabase::CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c,
+                                                 const StoredScene& m) const {
   const double nc = static_cast<double>(c.objects.size());
   const double nm = static_cast<double>(m.objects.size());
   if (nc == 0 || nm == 0 || std::min(nc, nm) / std::max(nc, nm) < options_.min_object_count_ratio) {
     return std::nullopt;
   }
-  SceneMatch match = MatchSceneObjects(c.objects, m.objects, options_.matching);
+  SceneMatch match = matcher_c.Match(m.objects);
   const double matched = static_cast<double>(match.pairs.size()) / nc;
   if (matched < options_.min_matched_fraction) return std::nullopt;
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
@@ -219,9 +220,12 @@ std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const s
     ranked.resize(static_cast<std::size_t>(options_.max_candidates));
   }
   std::vector<Loop> loops;
+  const SceneMatcher matcher_c(c.objects, options_.matching);  // c's descriptors prepared once for every candidate
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
-    if (std::optional<Loop> loop = CompareScenes(c, scenes_.at(scene).scene)) loops.push_back(std::move(*loop));
+    if (std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene)) {
+      loops.push_back(std::move(*loop));
+    }
   }
   std::stable_sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.score > b.score; });
   return loops;
@@ -263,7 +267,9 @@ void PlaceDatabase::Apply(const Decision& decision) {
     landmarks_.AddScene(landmark, object.scene);
     landmark_of_[object] = landmark;
   }
-  std::deque<SceneId>& recent = robots_[c.robot.value].recent;
+  RobotState& robot = robots_[c.robot.value];
+  robot.by_capture_time.emplace(c.capture_time, c.id);
+  std::deque<SceneId>& recent = robot.recent;
   recent.push_back(c.id);
   while (static_cast<int>(recent.size()) > options_.recent_frames) recent.pop_front();
   std::int64_t next = next_scene_id_.load();
@@ -288,6 +294,22 @@ std::optional<StoredScene> PlaceDatabase::GetScene(SceneId id) const {
   const auto it = scenes_.find(id);
   if (it == scenes_.end()) return std::nullopt;
   return it->second.scene;
+}
+
+std::optional<double> PlaceDatabase::LastCaptureTime(const RobotId& robot) const {
+  std::shared_lock lock(mutex_);
+  const auto it = robots_.find(robot.value);
+  if (it == robots_.end() || it->second.recent.empty()) return std::nullopt;
+  return scenes_.at(it->second.recent.back()).scene.capture_time;
+}
+
+std::optional<SceneId> PlaceDatabase::FindScene(const RobotId& robot, double capture_time) const {
+  std::shared_lock lock(mutex_);
+  const auto it = robots_.find(robot.value);
+  if (it == robots_.end()) return std::nullopt;
+  const auto scene = it->second.by_capture_time.find(capture_time);
+  if (scene == it->second.by_capture_time.end()) return std::nullopt;
+  return scene->second;
 }
 
 PlaceDatabaseStats PlaceDatabase::stats() const {

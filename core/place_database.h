@@ -150,12 +150,22 @@ class PlaceDatabase {
   // A stored scene, or nullopt.
   std::optional<StoredScene> GetScene(SceneId id) const;
 
+  // The capture time of the robot's latest applied frame, or nullopt for a
+  // robot with none (rebuilt by Restore like the rest).
+  std::optional<double> LastCaptureTime(const RobotId& robot) const;
+
+  // The robot's scene with exactly this capture time, if one was applied:
+  // how a server recognises a frame sent again after a lost answer.
+  std::optional<SceneId> FindScene(const RobotId& robot, double capture_time) const;
+
+  // Walks every scene: O(scenes), so callers poll it, not per frame.
   PlaceDatabaseStats stats() const;
   const PlaceDatabaseOptions& options() const { return options_; }
 
  private:
   struct RobotState {
-    std::deque<SceneId> recent;  // last recent_frames scenes, oldest first
+    std::deque<SceneId> recent;             // last recent_frames scenes, oldest first
+    std::map<double, SceneId> by_capture_time;  // every scene of the robot (a resend is found here)
   };
   struct SceneEntry {
     StoredScene scene;
@@ -173,7 +183,7 @@ class PlaceDatabase {
   bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
   std::vector<Loop> CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
                                       bool apply_time_gap, DecisionStats& stats) const;
-  std::optional<Loop> CompareScenes(const StoredScene& c, const StoredScene& m) const;
+  std::optional<Loop> CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c, const StoredScene& m) const;
   int GeometricInliers(const SceneMatch& match) const;
 
   const PlaceDatabaseOptions options_;

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Installs the packages, builds, and runs the main job. Until the gRPC server
-# lands (issue 5) that is the `placerec segment` demo on a shared photo: it
-# prints the counts and per-stage times and writes segment-overlay.png.
+# Installs the packages, builds, and starts the main job: placerec-server on
+# its embedded SQLite database (placerec.db in the working folder), listening
+# on 127.0.0.1:50051 in plaintext (loopback only; see README "Security" for
+# TLS), metrics on 127.0.0.1:9464. Ready for the CLI:
+#   build/bin/placerec submit --robot alpha --sequence ../shared/data/strecha-768/castle-P30/sequence.txt
+# Stop it with Ctrl-C or SIGTERM: it drains, flushes and exits 0. Extra
+# arguments go to placerec-server (see build/bin/placerec-server --help).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
-data="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
-photo="${1:-$data/strecha-768/castle-P30/images/0005.jpg}"
-build/bin/placerec segment "$photo" --overlay segment-overlay.png
-echo "run: overlay written to $(pwd)/segment-overlay.png"
+exec build/bin/placerec-server --db placerec.db --listen 127.0.0.1:50051 --insecure "$@"

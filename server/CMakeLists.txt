@@ -2,6 +2,7 @@
 add_library(placerec_server_lib STATIC
   server_options.cc
   validation.cc
+  auth.cc
   convert.cc
   frame_processor.cc
   loop_feed.cc

@@ -186,6 +186,13 @@ void FrameProcessor::DrainLane(RobotLane& lane) {
 Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Described& described) {
   if (abandon_) return Unavailable();
   if (request.caller.Gone()) return request.caller.GoneStatus();
+  // A robot's capture times increase strictly: the same time again is the
+  // same frame sent again after its answer was lost (a restart, a network
+  // cut), so it is not stored twice; an earlier time is out of order.
+  if (const std::optional<SceneId> stored = database_.FindScene(request.robot, request.capture_time)) {
+    return Status(StatusCode::kAlreadyExists,
+                  "this robot's frame of that capture time is already stored as scene " + std::to_string(stored->value));
+  }
   if (const std::optional<double> last = database_.LastCaptureTime(request.robot);
       last && request.capture_time < *last) {
     return InvalidArgumentError("capture time " + std::to_string(request.capture_time) +

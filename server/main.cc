@@ -14,6 +14,7 @@
 #include <spdlog/cfg/env.h>
 #include <spdlog/spdlog.h>
 
+#include "server/auth.h"
 #include "server/credentials.h"
 #include "server/server_options.h"
 #include "server/service.h"
@@ -93,6 +94,14 @@ int Serve(const ServerOptions& options) {
     spdlog::critical("TLS: {}", credentials.status().ToString());
     return kExitFailure;
   }
+  const Result<TokenAuthorizer> authorizer = LoadTokenAuthorizer(options.tokens_file);
+  if (!authorizer.ok()) {
+    spdlog::critical("{}", authorizer.status().ToString());
+    return kExitFailure;
+  }
+  if (authorizer->enabled() && options.insecure) {
+    spdlog::warn("--tokens with --insecure: the tokens cross the network in plaintext");
+  }
   Metrics metrics;
   if (!options.metrics_listen.empty()) {
     if (Status s = metrics.Serve(options.metrics_listen); !s.ok()) {
@@ -103,7 +112,7 @@ int Serve(const ServerOptions& options) {
   LoopFeed feed;
   FrameProcessor processor(ProcessorOptions(options), database, **store,
                            [&feed](const std::vector<LoopRecord>& loops) { feed.Publish(loops); });
-  ServiceContext context{processor, database, **store, feed, metrics,
+  ServiceContext context{processor, database, **store, feed, metrics, *authorizer,
                          RequestLimits{options.pipeline.limits, options.max_future_skew_s},
                          options.stream_window, options.watch_buffer, options.max_message_bytes};
   PlaceRecognitionService service(context);
@@ -124,10 +133,10 @@ int Serve(const ServerOptions& options) {
   }
   SetServing(*server, true);
   const std::string address = BoundAddress(options.listen, port);
-  spdlog::info("placerec-server {} serving on {} ({}), metrics on {}, database {}: {} scenes, {} objects, {} loops "
+  spdlog::info("placerec-server {} serving on {} ({}), metrics on port {}, database {}: {} scenes, {} objects, {} loops "
                "rebuilt in {:.2f} s; {} workers, queue depth {}",
                PLACEREC_VERSION, address, options.insecure ? "plaintext" : "TLS",
-               options.metrics_listen.empty() ? "off" : options.metrics_listen, options.store.path, rebuilt->scenes,
+               metrics.bound_ports(), options.store.path, rebuilt->scenes,
                rebuilt->objects, rebuilt->loops, rebuilt->seconds, options.worker_threads, options.queue_depth);
   if (!options.port_file.empty()) {
     if (Status s = WritePortFile(options.port_file, address); !s.ok()) spdlog::error("{}", s.ToString());

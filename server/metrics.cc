@@ -57,10 +57,13 @@ Status Metrics::Serve(const std::string& address) {
   }
 }
 
-std::string Metrics::bound_address() const {
-  if (!exposer_) return {};
+std::string Metrics::bound_ports() const {
+  if (!exposer_) return "off";
   std::string out;
-  for (const int port : exposer_->GetListeningPorts()) out += (out.empty() ? "" : ",") + std::to_string(port);
+  for (const int port : exposer_->GetListeningPorts()) {
+    if (!out.empty()) out += ',';
+    out += std::to_string(port);
+  }
   return out;
 }
 

@@ -36,8 +36,8 @@ class Metrics {
 
   // Starts the HTTP endpoint (/metrics). Unavailable when the address cannot be bound.
   Status Serve(const std::string& address);
-  // The bound "HOST:PORT" list after Serve (port 0 picks one).
-  std::string bound_address() const;
+  // The bound port(s) after Serve (port 0 picks one), "off" before.
+  std::string bound_ports() const;
 
   void RecordRequest(std::string_view method, grpc::StatusCode code, double seconds);
   void RecordFrame(const FrameTimings& timings);

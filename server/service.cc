@@ -83,6 +83,9 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::SubmitImage(grpc::CallbackSer
                                                                const v1::SubmitImageRequest* request,
                                                                v1::SubmitImageResponse* response) {
   const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kSubmitImage, request->robot_id()); !s.ok()) {
+    return Reject(context_, call, "SubmitImage", start, s);
+  }
   if (Status s = ValidateSubmit(*request, context_.limits, WallMicros()); !s.ok()) {
     return Reject(context_, call, "SubmitImage", start, s);
   }
@@ -115,6 +118,9 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::QueryPlace(grpc::CallbackServ
                                                               const v1::QueryPlaceRequest* request,
                                                               v1::QueryPlaceResponse* response) {
   const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kQueryPlace); !s.ok()) {
+    return Reject(context_, call, "QueryPlace", start, s);
+  }
   if (Status s = ValidateQuery(*request, context_.limits); !s.ok()) {
     return Reject(context_, call, "QueryPlace", start, s);
   }
@@ -140,6 +146,9 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::ListLoops(grpc::CallbackServe
                                                              const v1::ListLoopsRequest* request,
                                                              v1::ListLoopsResponse* response) {
   const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kListLoops); !s.ok()) {
+    return Reject(context_, call, "ListLoops", start, s);
+  }
   if (Status s = ValidateListLoops(*request); !s.ok()) return Reject(context_, call, "ListLoops", start, s);
   const Result<std::int64_t> after = ParsePageToken(request->page_token());
   if (!after.ok()) return Reject(context_, call, "ListLoops", start, after.status());
@@ -167,6 +176,9 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetScene(grpc::CallbackServer
                                                             const v1::GetSceneRequest* request,
                                                             v1::GetSceneResponse* response) {
   const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kGetScene); !s.ok()) {
+    return Reject(context_, call, "GetScene", start, s);
+  }
   if (Status s = ValidateGetScene(*request); !s.ok()) return Reject(context_, call, "GetScene", start, s);
   const Result<SceneDetails> scene = context_.store.GetScene(SceneId{request->scene_id()});
   if (scene.ok()) ToProto(*scene, request->include_thumbnail(), response);
@@ -179,6 +191,9 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServer
                                                             const v1::GetStatsRequest* /*request*/,
                                                             v1::GetStatsResponse* response) {
   const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kGetStats); !s.ok()) {
+    return Reject(context_, call, "GetStats", start, s);
+  }
   const Result<StoreCounts> counts = context_.store.Counts();
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
   if (counts.ok()) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/place_database.h"
+#include "server/auth.h"
 #include "server/frame_processor.h"
 #include "server/loop_feed.h"
 #include "server/metrics.h"
@@ -21,6 +22,7 @@ struct ServiceContext {
   Store& store;
   LoopFeed& feed;
   Metrics& metrics;
+  const TokenAuthorizer& authorizer;  // who may call what; off without --tokens
   RequestLimits limits;
   int stream_window = 2;   // frames of one stream in flight
   int watch_buffer = 1024; // loops a watcher may fall behind

@@ -26,6 +26,15 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
  public:
   StreamFramesReactor(ServiceContext& context, grpc::CallbackServerContext* call)
       : context_(context), call_(call), start_(Clock::now()) {
+    // An unauthorized stream ends before its first read; each frame's robot
+    // id is checked as it comes (Accept).
+    if (Status s = context_.authorizer.Authorize(*call_, Rpc::kStreamFrames); !s.ok()) {
+      LogRejected("StreamFrames", call_, s);
+      finished_ = true;
+      final_status_ = ToGrpcStatus(s);
+      Finish(final_status_);
+      return;
+    }
     reading_ = true;
     StartRead(&incoming_);
   }
@@ -81,7 +90,8 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
   // Validates and admits the frame just read; an answer now if refused.
   void Accept(std::int64_t sequence) {
     const v1::SubmitImageRequest& request = incoming_;
-    Status status = ValidateSubmit(request, context_.limits, WallMicros());
+    Status status = context_.authorizer.Authorize(*call_, Rpc::kStreamFrames, request.robot_id());
+    if (status.ok()) status = ValidateSubmit(request, context_.limits, WallMicros());
     if (status.ok()) {
       std::lock_guard lock(mutex_);
       if (robot_.value.empty()) robot_.value = request.robot_id();

@@ -230,7 +230,9 @@ grpc::ServerWriteReactor<v1::LoopEvent>* StartWatchLoops(ServiceContext& context
   auto state = std::make_shared<WatchState>(std::move(robot), request.from_loop_id(), context.watch_buffer);
   // gRPC's callback API owns reactors by raw pointer: it calls OnDone, which deletes.
   auto* reactor = new WatchLoopsReactor(context, state);
-  if (Status s = ValidateWatchLoops(request); !s.ok()) {
+  Status s = context.authorizer.Authorize(*call, Rpc::kWatchLoops);
+  if (s.ok()) s = ValidateWatchLoops(request);
+  if (!s.ok()) {
     LogRejected("WatchLoops", call, s);
     state->Refuse(ToGrpcStatus(s));
   }

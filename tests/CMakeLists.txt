@@ -24,4 +24,8 @@ target_link_libraries(placerec_test_support PUBLIC placerec_core GTest::gtest)
 target_compile_options(placerec_test_support PRIVATE ${PLACEREC_WARNINGS})
 
 add_subdirectory(core)
+add_subdirectory(storage)
+add_subdirectory(server)
+add_subdirectory(clients)
 add_subdirectory(bench)
+add_subdirectory(fuzz)

@@ -59,6 +59,7 @@ bool ServerProcess::Start(std::vector<std::string> args, std::chrono::millisecon
   const fs::path port_file = dir_ / "port";
   fs::remove(port_file);
   if (!HasFlag(args, "--listen")) args.insert(args.end(), {"--listen", "127.0.0.1:0"});
+  if (!HasFlag(args, "--metrics-listen")) args.insert(args.end(), {"--metrics-listen", "127.0.0.1:0"});
   if (!HasFlag(args, "--insecure") && !HasFlag(args, "--tls-cert")) args.push_back("--insecure");
   args.insert(args.end(), {"--port-file", port_file.string()});
   std::string binary = ServerBinary().string();

@@ -7,7 +7,8 @@
 //   ...
 //   EXPECT_EQ(server.Terminate(), 0);   // SIGTERM, waits, returns the exit status
 //
-// Start always adds --listen 127.0.0.1:0, --port-file and --insecure unless
+// Start always adds --listen 127.0.0.1:0, --metrics-listen 127.0.0.1:0,
+// --port-file and --insecure unless
 // the arguments name their own; the server's stderr goes to a log file in a
 // temporary folder (log() reads it back for failure messages).
 // Thread-compatible.

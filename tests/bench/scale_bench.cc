@@ -54,14 +54,19 @@ namespace placerec {
 namespace {
 
 namespace fs = std::filesystem;
+using bench::AddNoise;
+using bench::kJitterPx;
+using bench::kKeepObject;
 using bench::Median;
+using bench::ObjectDescriptors;
+using bench::Perturb;
 using bench::ReadBytes;
+using bench::Rng;
+using bench::StreamSeed;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kRobots = 50;
 constexpr double kSecondsPerScene = 10.0;
-constexpr double kKeepObject = 0.9;
-constexpr float kJitterPx = 2.0f;
 constexpr int kMaxResults = 10;
 
 struct BenchArgs {
@@ -112,61 +117,7 @@ bool ResetPeakRss() {
 double Gb(std::size_t bytes) { return static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0); }
 double Kb(double bytes) { return bytes / 1024.0; }
 
-// SplitMix64: fast, and plenty for noise.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t Next() {
-    std::uint64_t x = (state_ += 0x9e3779b97f4a7c15ULL);
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-    return x ^ (x >> 31);
-  }
-  double Uniform01() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-  float UniformPm(float a) { return static_cast<float>((2.0 * Uniform01() - 1.0) * a); }
-  // Uniform in [0, n).
-  std::uint32_t Below(std::uint32_t n) {
-    return static_cast<std::uint32_t>(((Next() >> 32) * static_cast<std::uint64_t>(n)) >> 32);
-  }
-
- private:
-  std::uint64_t state_;
-};
-
-std::uint64_t StreamSeed(std::uint64_t base, std::uint64_t kind, std::uint64_t i) {
-  Rng r(base ^ (kind * 0x632be59bd9b4e019ULL) ^ (i * 0x9e3779b97f4a7c15ULL));
-  r.Next();
-  return r.Next();
-}
 enum SeedKind : std::uint64_t { kSceneSeed = 1, kSceneSiftSeed = 2, kQuerySeed = 3, kQuerySiftSeed = 4, kShuffleSeed = 5 };
-
-// Adds uniform integer noise in [-a, a] to every value of a CV_32F matrix of
-// integers 0..255, clamped, into `out` (CV_32F or CV_8U). Four noise values
-// per 64-bit draw (16-bit multiply-shift; the bias is below 1e-4).
-void AddNoise(const cv::Mat& in, int a, Rng& rng, cv::Mat& out, int out_type) {
-  out.create(in.rows, in.cols, out_type);
-  const std::uint64_t span = static_cast<std::uint64_t>(2 * a + 1);
-  for (int r = 0; r < in.rows; ++r) {
-    const float* src = in.ptr<float>(r);
-    std::uint64_t bits = 0;
-    int left = 0;
-    for (int c = 0; c < in.cols; ++c) {
-      if (left == 0) {
-        bits = rng.Next();
-        left = 4;
-      }
-      const int noise = static_cast<int>(((bits & 0xffffu) * span) >> 16) - a;
-      bits >>= 16;
-      --left;
-      const int v = std::clamp(static_cast<int>(src[c]) + noise, 0, 255);
-      if (out_type == CV_8U) {
-        out.ptr<std::uint8_t>(r)[c] = static_cast<std::uint8_t>(v);
-      } else {
-        out.ptr<float>(r)[c] = static_cast<float>(v);
-      }
-    }
-  }
-}
 
 // ---------------------------------------------------------------- photos
 
@@ -179,51 +130,15 @@ struct Photo {
 Result<Photo> DescribePhoto(const fs::path& path, Pipeline& pipeline, SiftExtractor& sift) {
   Result<cv::Mat> image = DecodeImage(ReadBytes(path), pipeline.options().limits);
   if (!image.ok()) return image.status();
-  Result<SceneDescription> scene = pipeline.Describe(*image);
+  Result<SceneDescription> scene = bench::DescribeSalientObjects(*image, pipeline);
   if (!scene.ok()) return scene.status();
   Result<SiftFeatures> features = sift.Extract(*image);
   if (!features.ok()) return features.status();
   Photo photo;
   photo.name = path.parent_path().parent_path().filename().string() + "/" + path.filename().string();
   photo.description = std::move(*scene);
-  // Drop what neither database reads.
-  photo.description.superpixel_labels.release();
-  photo.description.region_of.clear();
-  photo.description.regions.clear();
-  for (SalientObject& o : photo.description.salient_objects) o.contour.clear();
   photo.full = features->descriptors;
   return photo;
-}
-
-int ObjectDescriptors(const SceneDescription& d) {
-  int n = 0;
-  for (const SalientObject& o : d.salient_objects) n += o.descriptors.rows;
-  return n;
-}
-
-// A distinct version of a photo's description: noise on every descriptor
-// value, objects kept with probability kKeepObject, keypoints jittered.
-SceneDescription Perturb(const SceneDescription& in, int noise, Rng& rng) {
-  SceneDescription out;
-  out.image_size = in.image_size;
-  out.sift_total = in.sift_total;
-  out.salient_objects.reserve(in.salient_objects.size());
-  for (const SalientObject& o : in.salient_objects) {
-    if (rng.Uniform01() >= kKeepObject) continue;
-    SalientObject& p = out.salient_objects.emplace_back();
-    p.region = o.region;
-    p.bbox = o.bbox;
-    p.area = o.area;
-    p.saliency = o.saliency;
-    p.keypoints = o.keypoints;
-    for (cv::KeyPoint& kp : p.keypoints) {
-      kp.pt.x += rng.UniformPm(kJitterPx);
-      kp.pt.y += rng.UniformPm(kJitterPx);
-    }
-    AddNoise(o.descriptors, noise, rng, p.descriptors, CV_32F);
-    out.sift_kept += p.descriptors.rows;
-  }
-  return out;
 }
 
 // The same photo with every descriptor's 128 values permuted and the rows

@@ -1,0 +1,87 @@
+// Exact nearest neighbours of SIFT descriptors (128 values 0..255 a row) by
+// squared L2 distance in integers: what Lowe's ratio test [2] needs, the
+// nearest and second-nearest train row of every query row.
+//
+//   DescriptorRows query;
+//   query.Append(object_a.descriptors);            // CV_8U, 128 columns
+//   DescriptorRows train;
+//   train.Append(object_b.descriptors);
+//   std::vector<NearestTwo> nearest(query.rows());
+//   FindNearestTwo(query, train, nearest, {});
+//
+// The squared distances are exact (||q||^2 + ||t||^2 - 2 q.t in 32-bit
+// integers), so the neighbours are the ones OpenCV's BFMatcher finds on the
+// same descriptors as floats (its float sums of these integers are exact
+// too, and the float square roots of distinct squared distances below 2^22
+// differ: SIFT rows have norm about 512, so theirs stay below 2^21), ties
+// going to the lower train row as there. The dot products run on
+// 16-bit multiply-adds: AVX2 when the CPU has it (checked once at run time),
+// else a plain loop the compiler vectorises for the baseline target; both
+// give the same distances.
+//
+// DescriptorRows is a thread-compatible value; FindNearestTwo is a pure
+// function (thread-safe).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace placerec {
+
+inline constexpr int kDescriptorLength = 128;
+
+// Descriptor rows widened to 16 bits once, with their squared norms, so that
+// one set can be matched against many others without converting it again.
+class DescriptorRows {
+ public:
+  // Appends the rows of a CV_8U matrix with kDescriptorLength columns.
+  void Append(const cv::Mat& descriptors);
+
+  int rows() const { return rows_; }
+  const std::int16_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
+  const std::int32_t* squared_norms() const { return squared_norms_.data(); }
+  // Rows held including the zero padding up to a multiple of kRowPadding,
+  // which lets the kernels run whole tiles.
+  int padded_rows() const { return static_cast<int>(squared_norms_.size()); }
+
+  static constexpr int kRowPadding = 4;
+
+ private:
+  std::vector<std::int16_t> values_;       // padded_rows() x kDescriptorLength
+  std::vector<std::int32_t> squared_norms_;  // padded_rows()
+  int rows_ = 0;
+};
+
+// A query row's two nearest train rows as squared distances.
+struct NearestTwo {
+  static constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::max();
+  int nearest = -1;                   // train row, -1 when train is empty
+  std::int32_t nearest_squared = kNone;
+  std::int32_t second_squared = kNone;  // kNone when train has one row
+};
+
+// The dot-product kernels; every one gives the same distances.
+enum class DistanceKernel {
+  kPortable,  // plain C++, vectorised by the compiler for the build's target
+  kAvx2,      // 16-bit multiply-adds on 256-bit registers
+};
+
+// The fastest kernel this CPU runs (checked once).
+DistanceKernel BestDistanceKernel();
+bool KernelSupported(DistanceKernel kernel);
+const char* KernelName(DistanceKernel kernel);
+
+// For every query row, its nearest and second-nearest train rows (exact;
+// ties keep the lower train row). out.size() must be query.rows(). When
+// nearest_query_of_train is not empty (size train.rows()), it also receives
+// every train row's nearest query row (ties: the lower query row), which the
+// mutual check needs, from the same distances. `kernel` must be supported
+// (tests and benchmarks pick one; everyone else takes the best).
+void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out,
+                    std::span<int> nearest_query_of_train, DistanceKernel kernel = BestDistanceKernel());
+
+}  // namespace placerec

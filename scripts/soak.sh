@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Soak: open-loop load at 70% of the measured capacity with several robots
+# against a real server for a given time (default 600 s), sampling the
+# server's resident memory, file descriptors, threads and -wal size. Fails
+# when, after the first fifth (warm-up), resident memory grows by 5% or more,
+# the descriptor or thread count changes, the -wal file exceeds its bound, or
+# any answer other than OK / RESOURCE_EXHAUSTED comes back.
+#   bash scripts/soak.sh [SECONDS] [ROBOTS]          (CI runs 60 s)
+# Needs a build (scripts/build.sh) and the shared data ($PLACEREC_DATA).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+duration="${1:-600}"
+robots="${2:-4}"
+bin=build/bin
+data="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
+sequence="$data/strecha-768/tour/sequence.txt"
+if [ ! -f "$sequence" ]; then echo "soak: $sequence not found (set PLACEREC_DATA)"; exit 1; fi
+work="$(mktemp -d)"
+trap 'kill "$server_pid" 2>/dev/null || true; rm -rf "$work"' EXIT
+
+"$bin/placerec-server" --db "$work/soak.db" --listen 127.0.0.1:0 --port-file "$work/port" --insecure \
+  --metrics-listen "" --log-level warn 2>"$work/server.log" &
+server_pid=$!
+for _ in $(seq 1 600); do [ -s "$work/port" ] && break; sleep 0.1; done
+address="$(cat "$work/port")"
+
+# Capacity: closed loop (as fast as answered) for a short while.
+"$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --duration 15 --json \
+  >"$work/capacity.json"
+capacity=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['frames_per_s'])" "$work/capacity.json")
+rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.argv[2]), 3))" "$capacity" "$robots")
+echo "soak: capacity ${capacity} frames/s; ${duration} s at 70% (${rate} frames/s per robot, ${robots} robots)"
+
+sample() {
+  local rss fds threads wal
+  rss=$(awk '/VmRSS/ {print $2}' "/proc/$server_pid/status")
+  threads=$(awk '/Threads/ {print $2}' "/proc/$server_pid/status")
+  fds=$(ls "/proc/$server_pid/fd" | wc -l)
+  wal=$(stat -c %s "$work/soak.db-wal" 2>/dev/null || echo 0)
+  echo "$(date +%s) $rss $fds $threads $wal"
+}
+"$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --rate "$rate" \
+  --duration "$duration" --json >"$work/soak.json" &
+load_pid=$!
+while kill -0 "$load_pid" 2>/dev/null; do sample >>"$work/samples.txt"; sleep 2; done
+wait "$load_pid"
+sample >>"$work/samples.txt"
+
+python3 - "$work/samples.txt" "$work/soak.json" <<'PY'
+import json, sys
+rows = [list(map(int, l.split())) for l in open(sys.argv[1]) if l.strip()]
+load = json.load(open(sys.argv[2]))
+warm = rows[len(rows) // 5:]
+rss0, rss1 = warm[0][1], max(r[1] for r in warm)
+growth = (rss1 - rss0) / rss0 * 100
+fds = {r[2] for r in warm}
+threads = {r[3] for r in warm}
+wal_max = max(r[4] for r in rows)
+codes = load.get("status_counts", {})
+bad = {c: n for c, n in codes.items() if c not in ("OK", "RESOURCE_EXHAUSTED")}
+print(f"soak: {load.get('frames_accepted', '?')} frames accepted, {load.get('frames_per_s', '?')} frames/s, "
+      f"p99 {load.get('latency_ms', {}).get('p99', '?')} ms")
+print(f"soak: resident memory after warm-up {rss0} kB -> max {rss1} kB ({growth:+.2f}%)")
+print(f"soak: file descriptors {sorted(fds)}, threads {sorted(threads)}, -wal max {wal_max / 1e6:.1f} MB")
+print(f"soak: answers by status {codes}")
+failed = []
+if growth >= 5: failed.append("resident memory grew by 5% or more")
+if max(fds) - min(fds) > 2: failed.append("file descriptors not flat")
+if max(threads) - min(threads) > 2: failed.append("threads not flat")
+if wal_max > 80 << 20: failed.append("-wal file over 80 MB")
+if bad: failed.append(f"unexpected answers {bad}")
+if failed:
+    print("soak: FAILED: " + "; ".join(failed)); sys.exit(1)
+print("soak: passed")
+PY
+kill -TERM "$server_pid"; wait "$server_pid"

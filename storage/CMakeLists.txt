@@ -1,0 +1,19 @@
+# The durable mirror of the place database (README "Storage"). The only
+# module that includes sqlite3.h.
+add_library(placerec_storage
+  sqlite_handle.cc
+  schema.cc
+  blob_codec.cc
+  frame_validation.cc
+  frame_inserter.cc
+  frame_writer.cc
+  operator_reads.cc
+  decision_reader.cc
+  read_pool.cc
+  sqlite_store.cc
+  rebuild.cc
+)
+target_link_libraries(placerec_storage
+  PUBLIC placerec_core
+  PRIVATE SQLite::SQLite3 spdlog::spdlog)
+target_compile_options(placerec_storage PRIVATE ${PLACEREC_WARNINGS})

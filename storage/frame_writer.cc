@@ -1,0 +1,142 @@
+#include "storage/frame_writer.h"
+
+#include <filesystem>
+#include <optional>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+namespace placerec::storage {
+
+FrameWriter::FrameWriter(Connection connection, FrameInserter inserter, const FrameWriterOptions& options)
+    : options_(options),
+      wal_path_(connection.path() + "-wal"),
+      connection_(std::move(connection)),
+      inserter_(std::move(inserter)),
+      thread_([this] { Run(); }) {}
+
+FrameWriter::~FrameWriter() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  work_.notify_one();
+  thread_.join();
+}
+
+Result<FrameWritten> FrameWriter::Write(FrameRecord frame, FrameLandmarks landmarks) {
+  std::future<Result<FrameWritten>> done;
+  {
+    std::lock_guard lock(mutex_);
+    if (queue_.size() >= static_cast<std::size_t>(options_.max_queued_frames)) {
+      return ResourceExhaustedError("the storage writer queue is full (" + std::to_string(queue_.size()) +
+                                    " frames waiting for their commit); retry later");
+    }
+    queue_.push_back(Pending{std::move(frame), std::move(landmarks), {}});
+    done = queue_.back().done.get_future();
+    ++queued_frames_;
+  }
+  work_.notify_one();
+  return done.get();
+}
+
+Status FrameWriter::Flush() {
+  std::unique_lock lock(mutex_);
+  const std::uint64_t target = queued_frames_;
+  answered_.wait(lock, [&] { return answered_frames_ >= target; });
+  return Status::Ok();
+}
+
+void FrameWriter::Run() {
+  for (;;) {
+    std::vector<Pending> group = TakeGroup();
+    if (group.empty()) return;
+    CommitGroup(group);
+    {
+      std::lock_guard lock(mutex_);
+      answered_frames_ += group.size();
+    }
+    answered_.notify_all();
+    TruncateWalIfLarge();
+  }
+}
+
+std::vector<FrameWriter::Pending> FrameWriter::TakeGroup() {
+  std::unique_lock lock(mutex_);
+  work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+  std::vector<Pending> group;
+  while (!queue_.empty() && group.size() < static_cast<std::size_t>(options_.max_frames_per_transaction)) {
+    group.push_back(std::move(queue_.front()));
+    queue_.pop_front();
+  }
+  return group;
+}
+
+Result<std::vector<LoopRecord>> FrameWriter::WriteInSavepoint(const Pending& pending) {
+  Result<Savepoint> savepoint = Savepoint::Begin(connection_);
+  if (!savepoint.ok()) return savepoint.status();
+  Result<std::vector<LoopRecord>> loops = inserter_.Insert(pending.frame, pending.landmarks);
+  if (!loops.ok()) return loops.status();  // the savepoint's destructor rolls the frame back
+  if (Status s = savepoint->Release(); !s.ok()) return s;
+  return loops;
+}
+
+// Answers each frame of the group once its fate is known: every frame the
+// commit made durable gets its loops and the group's size; a frame that
+// failed alone gets its own error; when the transaction is lost (SQLite
+// rolled it back after an I/O error, or COMMIT failed) the others get that error.
+void FrameWriter::CommitGroup(std::vector<Pending>& group) {
+  std::vector<std::optional<Result<std::vector<LoopRecord>>>> outcomes(group.size());
+  Status lost;
+  Result<Transaction> transaction = Transaction::Begin(connection_, TransactionKind::kImmediate);
+  if (!transaction.ok()) lost = transaction.status();
+  for (std::size_t i = 0; i < group.size() && lost.ok(); ++i) {
+    outcomes[i] = WriteInSavepoint(group[i]);
+    if (!outcomes[i]->ok() && !connection_.InTransaction()) {
+      lost = outcomes[i]->status();
+      outcomes[i].reset();
+    }
+  }
+  if (lost.ok()) lost = transaction->Commit();
+  int committed = 0;
+  for (std::size_t i = 0; i < group.size(); ++i) {
+    if (!outcomes[i] || outcomes[i]->ok()) {
+      if (lost.ok()) {
+        ++committed;
+      } else {
+        outcomes[i] = lost;
+      }
+    }
+  }
+  if (!lost.ok()) {
+    spdlog::warn("storage: a transaction of {} frames was not committed: {}", group.size(), lost.ToString());
+  }
+  for (std::size_t i = 0; i < group.size(); ++i) {
+    if (!outcomes[i]->ok()) {
+      group[i].done.set_value(outcomes[i]->status());
+      continue;
+    }
+    group[i].done.set_value(FrameWritten{std::move(outcomes[i]->value()), committed});
+  }
+}
+
+// Non-blocking: a reader still using the WAL makes the checkpoint give up
+// (busy timeout 0 for it) rather than stall the frames queued behind it;
+// the next commit tries again.
+void FrameWriter::TruncateWalIfLarge() {
+  std::error_code error;
+  const std::uintmax_t wal_bytes = std::filesystem::file_size(wal_path_, error);
+  if (error || static_cast<std::int64_t>(wal_bytes) <= options_.wal_truncate_bytes) return;
+  sqlite3* db = connection_.get();
+  sqlite3_busy_timeout(db, 0);
+  int wal_frames = 0;
+  int checkpointed = 0;
+  const int rc = sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, &wal_frames, &checkpointed);
+  sqlite3_busy_timeout(db, options_.busy_timeout_ms);
+  if (rc != SQLITE_OK && rc != SQLITE_BUSY) {
+    spdlog::warn("storage: checkpoint(TRUNCATE) of a {} byte WAL failed: {}", wal_bytes,
+                 SqliteStatus(db, rc, "wal_checkpoint").ToString());
+  }
+}
+
+}  // namespace placerec::storage

@@ -1,0 +1,86 @@
+// The single writer thread and its group commit. WriteFrame enqueues a
+// validated frame and waits; the thread takes up to
+// max_frames_per_transaction queued frames into one BEGIN IMMEDIATE
+// transaction, one SAVEPOINT per frame (a frame that fails is rolled back
+// alone), commits, and only then answers each caller. When the commit
+// fails, every frame of the group gets the error. After answering, it
+// checkpoints the WAL with TRUNCATE once the -wal file is over
+// wal_truncate_bytes.
+//
+//   FrameWriter writer(std::move(connection), std::move(inserter), options);
+//   Result<FrameWritten> written = writer.Write(std::move(frame), landmarks);
+//
+// Thread-safe: Write and Flush may be called from any thread at once.
+// mutex_ guards the queue and the counters; the connection and the
+// inserter belong to the writer thread.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <future>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "storage/frame_inserter.h"
+#include "storage/frame_validation.h"
+#include "storage/sqlite_handle.h"
+#include "storage/store.h"
+
+namespace placerec::storage {
+
+struct FrameWriterOptions {
+  int max_frames_per_transaction = 64;         // frames taken from the queue per transaction
+  int max_queued_frames = 256;                 // Write answers RESOURCE_EXHAUSTED beyond this
+  std::int64_t wal_truncate_bytes = 64 << 20;  // checkpoint(TRUNCATE) when the -wal is larger after a commit
+  int busy_timeout_ms = 5000;                  // the connection's busy timeout, restored after a checkpoint
+};
+
+class FrameWriter {
+ public:
+  FrameWriter(Connection connection, FrameInserter inserter, const FrameWriterOptions& options);
+  // Commits what is queued, then stops the thread; the connection closes
+  // last (its close checkpoints and removes the -wal).
+  ~FrameWriter();
+  FrameWriter(const FrameWriter&) = delete;
+  FrameWriter& operator=(const FrameWriter&) = delete;
+
+  // Queues the frame and returns once the transaction holding it has
+  // committed (or failed). RESOURCE_EXHAUSTED at once when the queue is full.
+  Result<FrameWritten> Write(FrameRecord frame, FrameLandmarks landmarks);
+
+  // Returns once every frame queued before the call has been answered.
+  Status Flush();
+
+ private:
+  struct Pending {
+    FrameRecord frame;
+    FrameLandmarks landmarks;
+    std::promise<Result<FrameWritten>> done;
+  };
+
+  void Run();
+  std::vector<Pending> TakeGroup();  // empty once stopping with nothing queued
+  void CommitGroup(std::vector<Pending>& group);
+  Result<std::vector<LoopRecord>> WriteInSavepoint(const Pending& pending);
+  void TruncateWalIfLarge();
+
+  const FrameWriterOptions options_;
+  const std::string wal_path_;
+  Connection connection_;   // writer thread only
+  FrameInserter inserter_;  // writer thread only
+
+  std::mutex mutex_;
+  std::condition_variable work_;      // the writer waits for frames or stopping_
+  std::condition_variable answered_;  // Flush waits for answered_frames_
+  std::deque<Pending> queue_;         // guarded by mutex_
+  std::uint64_t queued_frames_ = 0;   // ever queued; guarded by mutex_
+  std::uint64_t answered_frames_ = 0; // ever answered, in queue order; guarded by mutex_
+  bool stopping_ = false;             // guarded by mutex_
+
+  std::thread thread_;  // last: starts once everything above is ready
+};
+
+}  // namespace placerec::storage

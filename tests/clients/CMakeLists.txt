@@ -1,0 +1,13 @@
+# The client support code on its own: time parsing, the connection flags,
+# the load generator's counts.
+placerec_add_test(client_support_test
+  SOURCES time_text_test.cc grpc_client_test.cc load/load_tally_test.cc
+  LIBS placerec_load_support)
+
+# The CLI and placerec-load run as child processes against real
+# placerec-server processes on 127.0.0.1 (tests/server_process.h).
+placerec_add_test(clients_test
+  SOURCES cli_runner.cc json_lines.cc submit_inspect_test.cc submit_robots_test.cc cli_errors_test.cc load_test.cc
+  LABEL clients
+  LIBS protobuf::libprotobuf opencv_imgcodecs)
+add_dependencies(clients_test placerec placerec-load placerec-server)

@@ -1,0 +1,497 @@
+// The SQLite store on real files: every record type written and read back
+// exactly (ForEachDecision, GetScene, ListScenes, ListLoops, Counts), bad
+// input refused with nothing written, a failing frame inside a group
+// commit, the writer queue bound, a locked database, Flush, the WAL kept
+// bounded.
+#include <sqlite3.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <future>
+#include <map>
+#include <random>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "storage/store.h"
+#include "tests/storage/store_test_support.h"
+
+namespace placerec {
+namespace {
+
+using testing::FakeJpeg;
+using testing::FoundingDecision;
+using testing::OpenStore;
+using testing::OptionsAt;
+using testing::PlainDecision;
+using testing::RandomScene;
+using testing::ReadAll;
+using testing::TempDir;
+
+// Another process's write transaction on the same file, held until Release.
+class ExternalWriteLock {
+ public:
+  explicit ExternalWriteLock(const std::string& path) {
+    EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db_);
+  }
+  ~ExternalWriteLock() {
+    Release();
+    sqlite3_close(db_);
+  }
+  void Release() {
+    if (held_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    held_ = false;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+  bool held_ = true;
+};
+
+class SqliteStoreTest : public ::testing::Test {
+ protected:
+  std::string path() const { return dir_.File("placerec.db"); }
+
+  // Three frames holding every kind of record: a first frame (one object
+  // without descriptors), a frame with index objects, two promotions, a
+  // landmark founded and one joined, and a thumbnail; another robot's frame
+  // joining a landmark with two loops.
+  std::vector<FrameRecord> RoundTripFrames() {
+    StoredScene s1 = RandomScene(SceneId{1}, "r1", 0.0, 3, 9, rng_);
+    s1.objects.emplace_back();  // no descriptors: a zero-length blob
+    FrameRecord f1{PlainDecision(std::move(s1)), 1000.5, {}};
+
+    Decision d2 = PlainDecision(RandomScene(SceneId{2}, "r1", 10.0, 3, 12, rng_));
+    d2.index_object = {true, true, false};
+    d2.promoted = {ObjectKey{SceneId{1}, 0}, ObjectKey{SceneId{1}, 2}};
+    d2.landmark_of = {{{SceneId{1}, 0}, {SceneId{1}, 0}},
+                      {{SceneId{1}, 2}, {SceneId{1}, 2}},
+                      {{SceneId{2}, 0}, {SceneId{1}, 0}},
+                      {{SceneId{2}, 1}, {SceneId{2}, 1}}};
+    FrameRecord f2{d2, 1010.0, FakeJpeg(2000, 7)};
+
+    Decision d3 = PlainDecision(RandomScene(SceneId{3}, "r2", 100.0, 2, 20, rng_));
+    d3.index_object = {true, false};
+    d3.landmark_of = {{{SceneId{3}, 0}, {SceneId{2}, 1}}};
+    d3.loops = {Loop{SceneId{1}, RobotId{"r1"}, 0.0, 0.5, {{0, 1, 5}, {1, 0, 3}}, 25},
+                Loop{SceneId{2}, RobotId{"r1"}, 10.0, 0.25, {{1, 2, 4}}, -1}};
+    FrameRecord f3{d3, 1100.0, {}};
+    return {f1, f2, f3};
+  }
+
+  TempDir dir_;
+  std::mt19937 rng_{7};
+};
+
+TEST_F(SqliteStoreTest, EveryRecordTypeRoundTripsExactly) {
+  const std::vector<FrameRecord> frames = RoundTripFrames();
+  {
+    std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+    ASSERT_NE(store, nullptr);
+    for (const FrameRecord& f : frames) {
+      Result<FrameWritten> written = store->WriteFrame(f);
+      ASSERT_TRUE(written.ok()) << written.status().ToString();
+      ASSERT_EQ(written->loops.size(), f.decision.loops.size());
+      EXPECT_EQ(written->frames_in_transaction, 1);
+    }
+    const std::vector<Decision> read = ReadAll(*store);
+    ASSERT_EQ(read.size(), frames.size());
+    for (std::size_t i = 0; i < frames.size(); ++i) testing::ExpectSameDecision(frames[i].decision, read[i]);
+  }
+  // And again from the file after a close.
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  const std::vector<Decision> read = ReadAll(*store);
+  ASSERT_EQ(read.size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) testing::ExpectSameDecision(frames[i].decision, read[i]);
+}
+
+TEST_F(SqliteStoreTest, WrittenLoopsComeBackWithIncreasingIds) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  const std::vector<FrameRecord> frames = RoundTripFrames();
+  Result<FrameWritten> written = Status(StatusCode::kUnknown, "not written");
+  for (const FrameRecord& f : frames) written = store->WriteFrame(f);
+  ASSERT_TRUE(written.ok()) << written.status().ToString();
+  ASSERT_EQ(written->loops.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const LoopRecord& r = written->loops[k];
+    EXPECT_EQ(r.id, static_cast<std::int64_t>(k + 1));
+    EXPECT_EQ(r.query_scene, SceneId{3});
+    EXPECT_EQ(r.query_robot, RobotId{"r2"});
+    EXPECT_EQ(r.query_capture_time, 100.0);
+    EXPECT_EQ(r.found_time, 1100.0);
+    testing::ExpectSameLoop(frames[2].decision.loops[k], r.loop);
+  }
+  Result<std::vector<LoopRecord>> listed = store->ListLoops(LoopFilter{});
+  ASSERT_TRUE(listed.ok()) << listed.status().ToString();
+  ASSERT_EQ(listed->size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ((*listed)[k].id, written->loops[k].id);
+    EXPECT_EQ((*listed)[k].query_robot, RobotId{"r2"});
+    EXPECT_EQ((*listed)[k].found_time, 1100.0);
+    testing::ExpectSameLoop(frames[2].decision.loops[k], (*listed)[k].loop);
+  }
+}
+
+TEST_F(SqliteStoreTest, GetSceneShowsPromotionsLandmarksAndThumbnail) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  const std::vector<FrameRecord> frames = RoundTripFrames();
+  for (const FrameRecord& f : frames) ASSERT_TRUE(store->WriteFrame(f).ok());
+
+  Result<SceneDetails> first = store->GetScene(SceneId{1});
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  const StoredScene& s1 = frames[0].decision.scene;
+  EXPECT_EQ(first->summary.robot, RobotId{"r1"});
+  EXPECT_EQ(first->summary.capture_time, 0.0);
+  EXPECT_EQ(first->summary.receive_time, 1000.5);
+  EXPECT_EQ(first->summary.image_size, s1.image_size);
+  EXPECT_EQ(first->summary.sift_total, s1.sift_total);
+  EXPECT_EQ(first->summary.object_count, 4);
+  EXPECT_EQ(first->summary.stored_descriptors, 9 + 10 + 11);
+  EXPECT_EQ(first->summary.index_object_count, 2);  // objects 0 and 2, promoted by scene 2
+  EXPECT_FALSE(first->summary.has_thumbnail);
+  EXPECT_TRUE(first->thumbnail_jpeg.empty());
+  ASSERT_EQ(first->objects.size(), 4u);
+  EXPECT_TRUE(first->objects[0].index_object);
+  EXPECT_EQ(first->objects[0].landmark, (LandmarkId{SceneId{1}, 0}));
+  EXPECT_FALSE(first->objects[1].index_object);
+  EXPECT_FALSE(first->objects[1].landmark.has_value());
+  EXPECT_EQ(first->objects[2].landmark, (LandmarkId{SceneId{1}, 2}));
+  EXPECT_EQ(first->objects[1].bbox, s1.objects[1].bbox);
+  EXPECT_EQ(first->objects[1].area, s1.objects[1].area);
+  EXPECT_EQ(first->objects[1].saliency, s1.objects[1].saliency);
+  EXPECT_EQ(first->objects[1].sift_count, 10);
+  EXPECT_EQ(first->objects[3].sift_count, 0);
+
+  Result<SceneDetails> second = store->GetScene(SceneId{2});
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_TRUE(second->summary.has_thumbnail);
+  EXPECT_EQ(second->thumbnail_jpeg, frames[1].thumbnail_jpeg);
+  EXPECT_EQ(second->summary.index_object_count, 2);
+  EXPECT_EQ(second->objects[0].landmark, (LandmarkId{SceneId{1}, 0}));  // joined
+  EXPECT_EQ(second->objects[1].landmark, (LandmarkId{SceneId{2}, 1}));  // founded
+
+  EXPECT_EQ(store->GetScene(SceneId{99}).status().code(), StatusCode::kNotFound);
+
+  Result<StoreCounts> counts = store->Counts();
+  ASSERT_TRUE(counts.ok()) << counts.status().ToString();
+  EXPECT_EQ(counts->robots, 2);
+  EXPECT_EQ(counts->scenes, 3);
+  EXPECT_EQ(counts->objects, 4 + 3 + 2);
+  EXPECT_EQ(counts->index_objects, 2 + 2 + 1);
+  EXPECT_EQ(counts->descriptors, (9 + 10 + 11) + (12 + 13 + 14) + (20 + 21));
+  EXPECT_EQ(counts->loops, 2);
+  EXPECT_GT(counts->file_bytes, 0);
+  EXPECT_GT(counts->wal_bytes, 0);
+}
+
+TEST_F(SqliteStoreTest, ListsPageAndFilter) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  // Robot a: scenes 1, 3, 5; robot b: 2, 4, 6. Loops 3 -> 1, 4 -> 1, 6 -> 2.
+  const std::map<int, int> loop_to = {{3, 1}, {4, 1}, {6, 2}};
+  for (int id = 1; id <= 6; ++id) {
+    const std::string robot = id % 2 == 1 ? "a" : "b";
+    Decision d = PlainDecision(RandomScene(SceneId{id}, robot, 10.0 * id, 2, 8, rng_));
+    if (const auto it = loop_to.find(id); it != loop_to.end()) {
+      d.loops.push_back(Loop{SceneId{it->second}, RobotId{it->second % 2 == 1 ? "a" : "b"}, 10.0 * it->second,
+                             0.5, {{0, 0, 4}}, 30});
+    }
+    ASSERT_TRUE(store->WriteFrame(FrameRecord{d, 100.0 + id, {}}).ok());
+  }
+  const auto scene_ids = [](const Result<std::vector<SceneSummary>>& r) {
+    std::vector<std::int64_t> ids;
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    if (r.ok()) {
+      for (const SceneSummary& s : *r) ids.push_back(s.id.value);
+    }
+    return ids;
+  };
+  EXPECT_EQ(scene_ids(store->ListScenes(RobotId{"a"}, SceneId{0}, 2)), (std::vector<std::int64_t>{1, 3}));
+  EXPECT_EQ(scene_ids(store->ListScenes(RobotId{"a"}, SceneId{3}, 2)), (std::vector<std::int64_t>{5}));
+  EXPECT_EQ(scene_ids(store->ListScenes(RobotId{"b"}, SceneId{0}, 100)), (std::vector<std::int64_t>{2, 4, 6}));
+  EXPECT_TRUE(scene_ids(store->ListScenes(RobotId{"nobody"}, SceneId{0}, 10)).empty());
+  EXPECT_EQ(store->ListScenes(RobotId{"a"}, SceneId{0}, 0).status().code(), StatusCode::kInvalidArgument);
+
+  const auto loop_ids = [&](const LoopFilter& filter) {
+    Result<std::vector<LoopRecord>> r = store->ListLoops(filter);
+    std::vector<std::int64_t> ids;
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    if (r.ok()) {
+      for (const LoopRecord& l : *r) ids.push_back(l.id);
+    }
+    return ids;
+  };
+  EXPECT_EQ(loop_ids(LoopFilter{}), (std::vector<std::int64_t>{1, 2, 3}));
+  LoopFilter by_a;
+  by_a.robot = RobotId{"a"};  // 3 -> 1 (a, a) and 4 -> 1 (b, a)
+  EXPECT_EQ(loop_ids(by_a), (std::vector<std::int64_t>{1, 2}));
+  LoopFilter by_b;
+  by_b.robot = RobotId{"b"};
+  EXPECT_EQ(loop_ids(by_b), (std::vector<std::int64_t>{2, 3}));
+  LoopFilter window;
+  window.since = 104.0;  // found_time is the frame's receive time, 100 + id
+  window.until = 106.0;
+  EXPECT_EQ(loop_ids(window), (std::vector<std::int64_t>{2}));
+  LoopFilter page;
+  page.after_id = 1;
+  page.limit = 1;
+  EXPECT_EQ(loop_ids(page), (std::vector<std::int64_t>{2}));
+  LoopFilter nobody;
+  nobody.robot = RobotId{"nobody"};
+  EXPECT_TRUE(loop_ids(nobody).empty());
+  LoopFilter bad;
+  bad.limit = 0;
+  EXPECT_EQ(store->ListLoops(bad).status().code(), StatusCode::kInvalidArgument);
+  bad = LoopFilter{};
+  bad.since = std::nan("");
+  EXPECT_EQ(store->ListLoops(bad).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST_F(SqliteStoreTest, BadInputIsRefusedAndWritesNothing) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  const std::vector<FrameRecord> frames = RoundTripFrames();
+  ASSERT_TRUE(store->WriteFrame(frames[0]).ok());
+  Result<StoreCounts> before = store->Counts();
+  ASSERT_TRUE(before.ok());
+
+  const auto expect_refused = [&](FrameRecord frame, StatusCode code, const std::string& says) {
+    Result<FrameWritten> r = store->WriteFrame(std::move(frame));
+    EXPECT_EQ(r.status().code(), code) << r.status().ToString();
+    EXPECT_NE(r.status().message().find(says), std::string::npos) << r.status().message();
+  };
+  const auto fresh = [&](int id) {
+    return FrameRecord{PlainDecision(RandomScene(SceneId{id}, "r1", 5.0, 2, 8, rng_)), 1.0, {}};
+  };
+
+  expect_refused(frames[0], StatusCode::kAlreadyExists, "scene 1 is already stored");
+  FrameRecord f = fresh(2);
+  f.decision.scene.objects[0].descriptors.convertTo(f.decision.scene.objects[0].descriptors, CV_32F);
+  expect_refused(f, StatusCode::kInvalidArgument, "CV_8U with 128 columns");
+  f = fresh(2);
+  f.decision.scene.objects[1].descriptors = cv::Mat(9, 64, CV_8U, cv::Scalar(1));
+  expect_refused(f, StatusCode::kInvalidArgument, "CV_8U with 128 columns");
+  f = fresh(2);
+  f.decision.scene.objects[1].keypoints.pop_back();
+  expect_refused(f, StatusCode::kInvalidArgument, "keypoints for");
+  f = fresh(2);
+  f.decision.index_object.push_back(false);
+  expect_refused(f, StatusCode::kInvalidArgument, "index_object flags");
+  f = fresh(2);
+  f.decision.index_object[0] = true;
+  expect_refused(f, StatusCode::kInvalidArgument, "has no landmark");
+  f = fresh(2);
+  f.decision.scene.robot = RobotId{""};
+  expect_refused(f, StatusCode::kInvalidArgument, "robot id is empty");
+  f = fresh(2);
+  f.receive_time = std::nan("");
+  expect_refused(f, StatusCode::kInvalidArgument, "receive time");
+  f = fresh(2);
+  f.thumbnail_jpeg = {'G', 'I', 'F', '8'};
+  expect_refused(f, StatusCode::kInvalidArgument, "not a JPEG");
+  // Refused by the database, after the frame's first rows went in: the savepoint takes them out.
+  f = fresh(2);
+  f.decision.promoted = {ObjectKey{SceneId{1}, 50}};
+  f.decision.landmark_of = {{{SceneId{1}, 50}, {SceneId{1}, 50}}};
+  expect_refused(f, StatusCode::kInvalidArgument, "is not stored or is already an index object");
+  f = FrameRecord{FoundingDecision(RandomScene(SceneId{2}, "r1", 5.0, 2, 8, rng_)), 1.0, {}};
+  f.decision.landmark_of[1].second = LandmarkId{SceneId{1}, 1};  // stored, but founds no landmark
+  expect_refused(f, StatusCode::kInvalidArgument, "not a stored object founding a landmark");
+  f = fresh(2);
+  f.decision.loops = {Loop{SceneId{1}, RobotId{"someone else"}, 0.0, 0.5, {}, -1}};
+  expect_refused(f, StatusCode::kInvalidArgument, "robot or capture time differ");
+  f = fresh(5);
+  f.decision.loops = {Loop{SceneId{4}, RobotId{"r1"}, 0.0, 0.5, {}, -1}};
+  expect_refused(f, StatusCode::kInvalidArgument, "the scene is not stored");
+
+  Result<StoreCounts> after = store->Counts();
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->robots, before->robots);
+  EXPECT_EQ(after->scenes, before->scenes);
+  EXPECT_EQ(after->objects, before->objects);
+  EXPECT_EQ(after->index_objects, before->index_objects);
+  EXPECT_EQ(after->descriptors, before->descriptors);
+  EXPECT_EQ(after->loops, before->loops);
+  EXPECT_EQ(store->GetScene(SceneId{2}).status().code(), StatusCode::kNotFound);
+  ASSERT_EQ(ReadAll(*store).size(), 1u);
+  // And the store still works.
+  EXPECT_TRUE(store->WriteFrame(frames[1]).ok());
+  EXPECT_TRUE(store->WriteFrame(frames[2]).ok());
+  EXPECT_EQ(ReadAll(*store).size(), 3u);
+}
+
+TEST_F(SqliteStoreTest, AFailingFrameInAGroupFailsAlone) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->WriteFrame(FrameRecord{PlainDecision(RandomScene(SceneId{1}, "r1", 0.0, 2, 8, rng_)), 1.0, {}}).ok());
+  // The writer is held in BEGIN IMMEDIATE by another connection while the
+  // blocker's frame is in its hands, so the next three queue up and are taken together.
+  ExternalWriteLock lock(path());
+  std::vector<FrameRecord> frames;
+  for (int id : {2, 3, 1, 4}) {  // 1 is a duplicate
+    frames.push_back(FrameRecord{PlainDecision(RandomScene(SceneId{id}, "r1", id * 1.0, 2, 8, rng_)), 1.0, {}});
+  }
+  std::vector<Result<FrameWritten>> results(frames.size(), Status(StatusCode::kUnknown, "not run"));
+  std::vector<std::thread> writers;
+  writers.emplace_back([&] { results[0] = store->WriteFrame(frames[0]); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the writer takes the blocker alone
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    writers.emplace_back([&, i] { results[i] = store->WriteFrame(frames[i]); });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // the other three are queued
+  lock.Release();
+  for (std::thread& t : writers) t.join();
+  ASSERT_TRUE(results[0].ok()) << results[0].status().ToString();
+  EXPECT_EQ(results[2].status().code(), StatusCode::kAlreadyExists) << results[2].status().ToString();
+  ASSERT_TRUE(results[1].ok()) << results[1].status().ToString();
+  ASSERT_TRUE(results[3].ok()) << results[3].status().ToString();
+  // Both shared the duplicate's transaction, which committed without it
+  // (2, or 3 when the blocker was slow enough to join them).
+  EXPECT_EQ(results[1]->frames_in_transaction, results[3]->frames_in_transaction);
+  EXPECT_GE(results[1]->frames_in_transaction, 2);
+  std::vector<std::int64_t> stored;
+  for (const Decision& d : ReadAll(*store)) stored.push_back(d.scene.id.value);
+  EXPECT_EQ(stored, (std::vector<std::int64_t>{1, 2, 3, 4}));
+}
+
+TEST_F(SqliteStoreTest, AFullQueueAnswersResourceExhausted) {
+  SqliteStoreOptions options = OptionsAt(path());
+  options.max_frames_per_transaction = 1;
+  options.max_queued_frames = 2;
+  options.busy_timeout_ms = 120000;  // the writer waits for the lock instead of failing
+  std::unique_ptr<Store> store = OpenStore(options);
+  ASSERT_NE(store, nullptr);
+  ExternalWriteLock lock(path());
+  // While the writer is blocked it holds one frame and the queue two:
+  // of five frames at least two are refused at once.
+  constexpr int kFrames = 5;
+  std::vector<FrameRecord> frames;
+  for (int i = 0; i < kFrames; ++i) {
+    std::string robot = "r";
+    robot += std::to_string(i);
+    frames.push_back(FrameRecord{PlainDecision(RandomScene(SceneId{i + 1}, robot, 0.0, 1, 8, rng_)), 1.0, {}});
+  }
+  std::vector<Result<FrameWritten>> results(kFrames, Status(StatusCode::kUnknown, "not run"));
+  std::atomic<int> refused{0};
+  std::vector<std::thread> writers;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    writers.emplace_back([&, i] {
+      results[i] = store->WriteFrame(frames[i]);
+      if (results[i].status().code() == StatusCode::kResourceExhausted) ++refused;
+    });
+  }
+  for (int wait = 0; refused.load() < kFrames - 3 && wait < 600; ++wait) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  lock.Release();
+  for (std::thread& t : writers) t.join();
+  std::set<std::int64_t> acknowledged;
+  for (int i = 0; i < kFrames; ++i) {
+    const Result<FrameWritten>& r = results[static_cast<std::size_t>(i)];
+    if (r.ok()) {
+      acknowledged.insert(i + 1);
+      continue;
+    }
+    EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted) << r.status().ToString();
+    EXPECT_NE(r.status().message().find("queue is full"), std::string::npos);
+  }
+  EXPECT_GE(refused.load(), kFrames - 3);  // three when all five came before the writer took one
+  std::set<std::int64_t> stored;
+  for (const Decision& d : ReadAll(*store)) stored.insert(d.scene.id.value);
+  EXPECT_EQ(stored, acknowledged);
+}
+
+TEST_F(SqliteStoreTest, ALockedDatabaseTimesOutAsUnavailableAndWritingResumes) {
+  SqliteStoreOptions options = OptionsAt(path());
+  options.busy_timeout_ms = 100;
+  std::unique_ptr<Store> store = OpenStore(options);
+  ASSERT_NE(store, nullptr);
+  {
+    ExternalWriteLock lock(path());
+    Result<FrameWritten> r =
+        store->WriteFrame(FrameRecord{PlainDecision(RandomScene(SceneId{1}, "r1", 0.0, 1, 8, rng_)), 1.0, {}});
+    EXPECT_EQ(r.status().code(), StatusCode::kUnavailable) << r.status().ToString();
+    EXPECT_NE(r.status().message().find("locked"), std::string::npos) << r.status().message();
+  }
+  EXPECT_TRUE(store->WriteFrame(FrameRecord{PlainDecision(RandomScene(SceneId{1}, "r1", 0.0, 1, 8, rng_)), 1.0, {}}).ok());
+  EXPECT_EQ(ReadAll(*store).size(), 1u);
+}
+
+TEST_F(SqliteStoreTest, FlushWaitsForTheQueuedFramesAndWritingGoesOn) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  EXPECT_TRUE(store->Flush().ok());  // nothing queued: returns at once
+  const FrameRecord first{PlainDecision(RandomScene(SceneId{1}, "r1", 0.0, 2, 8, rng_)), 1.0, {}};
+  const FrameRecord second{PlainDecision(RandomScene(SceneId{2}, "r1", 1.0, 2, 8, rng_)), 1.0, {}};
+  auto lock = std::make_unique<ExternalWriteLock>(path());
+  std::future<Result<FrameWritten>> written = std::async(std::launch::async, [&] { return store->WriteFrame(first); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the frame is queued, its commit blocked
+  std::future<Status> flushed = std::async(std::launch::async, [&] { return store->Flush(); });
+  EXPECT_EQ(flushed.wait_for(std::chrono::milliseconds(300)), std::future_status::timeout)
+      << "Flush returned before the queued frame was committed";
+  lock.reset();
+  EXPECT_TRUE(flushed.get().ok());
+  EXPECT_EQ(store->GetScene(SceneId{1}).status().code(), StatusCode::kOk);  // committed once Flush returned
+  EXPECT_TRUE(written.get().ok());
+  EXPECT_TRUE(store->WriteFrame(second).ok());
+  EXPECT_EQ(ReadAll(*store).size(), 2u);
+}
+
+TEST_F(SqliteStoreTest, TheWalStaysBoundedUnderContinuousWrites) {
+  SqliteStoreOptions options = OptionsAt(path());
+  constexpr std::int64_t kTruncate = 1 << 20;
+  options.wal_truncate_bytes = kTruncate;
+  std::unique_ptr<Store> store = OpenStore(options);
+  ASSERT_NE(store, nullptr);
+  // ~76 KB of descriptors a frame, 200 frames: 15 MB through the WAL
+  // (more with page overhead), which autocheckpoint alone (1000 pages,
+  // 32 MB) would let it grow to.
+  constexpr int kFrames = 200;
+  std::int64_t largest_wal = 0;
+  std::int64_t written_bytes = 0;
+  for (int id = 1; id <= kFrames; ++id) {
+    Decision d = FoundingDecision(RandomScene(SceneId{id}, "r1", id * 1.0, 10, 55, rng_));
+    for (const StoredObject& o : d.scene.objects) written_bytes += static_cast<std::int64_t>(o.descriptors.total());
+    ASSERT_TRUE(store->WriteFrame(FrameRecord{std::move(d), 1.0, {}}).ok());
+    Result<StoreCounts> counts = store->Counts();
+    ASSERT_TRUE(counts.ok());
+    largest_wal = std::max(largest_wal, counts->wal_bytes);
+  }
+  // The bound: the truncate threshold plus one frame's commit, seen before its checkpoint.
+  EXPECT_LT(largest_wal, kTruncate + (2 << 20)) << "largest -wal " << largest_wal;
+  EXPECT_GT(written_bytes, 4 * (kTruncate + (2 << 20)));
+  RecordProperty("largest_wal_bytes", std::to_string(largest_wal));
+  Result<StoreCounts> counts = store->Counts();
+  ASSERT_TRUE(counts.ok());
+  EXPECT_GT(counts->file_bytes, written_bytes);  // checkpointed into the main file
+}
+
+TEST(SqliteStoreOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
+  EXPECT_TRUE(SqliteStoreOptions{}.Validate().ok());
+  const auto bad = [](auto change) {
+    SqliteStoreOptions o;
+    change(o);
+    return o.Validate().code() == StatusCode::kInvalidArgument;
+  };
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.path.clear(); }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.busy_timeout_ms = -1; }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.max_frames_per_transaction = 0; }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.max_queued_frames = 0; }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.read_connections = 0; }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.wal_autocheckpoint_pages = -1; }));
+  EXPECT_TRUE(bad([](SqliteStoreOptions& o) { o.wal_truncate_bytes = -1; }));
+  SqliteStoreOptions invalid;
+  invalid.max_queued_frames = 0;
+  EXPECT_EQ(OpenSqliteStore(invalid).status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace placerec
