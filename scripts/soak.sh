@@ -27,7 +27,7 @@ address="$(cat "$work/port")"
 # Capacity: closed loop (as fast as answered) for a short while.
 "$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --duration 15 --json \
   >"$work/capacity.json"
-capacity=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['frames_per_s'])" "$work/capacity.json")
+capacity=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['accepted_per_s'])" "$work/capacity.json")
 rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.argv[2]), 3))" "$capacity" "$robots")
 echo "soak: capacity ${capacity} frames/s; ${duration} s at 70% (${rate} frames/s per robot, ${robots} robots)"
 
@@ -56,9 +56,10 @@ growth = (rss1 - rss0) / rss0 * 100
 fds = {r[2] for r in warm}
 threads = {r[3] for r in warm}
 wal_max = max(r[4] for r in rows)
-codes = load.get("status_counts", {})
+codes = dict(load.get("answers", {}))
+for c, n in load.get("stream_errors", {}).items(): codes["stream " + c] = n
 bad = {c: n for c, n in codes.items() if c not in ("OK", "RESOURCE_EXHAUSTED")}
-print(f"soak: {load.get('frames_accepted', '?')} frames accepted, {load.get('frames_per_s', '?')} frames/s, "
+print(f"soak: {load.get('accepted', '?')} frames accepted, {load.get('accepted_per_s', '?')} frames/s, "
       f"p99 {load.get('latency_ms', {}).get('p99', '?')} ms")
 print(f"soak: resident memory after warm-up {rss0} kB -> max {rss1} kB ({growth:+.2f}%)")
 print(f"soak: file descriptors {sorted(fds)}, threads {sorted(threads)}, -wal max {wal_max / 1e6:.1f} MB")
