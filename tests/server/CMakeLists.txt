@@ -21,3 +21,6 @@ add_dependencies(security_test placerec-server)
 # Issue 7's kill test: SIGKILL and restart 20 times while robots stream.
 placerec_add_test(kill_test SOURCES kill_test.cc LABEL server LIBS placerec_server_test_support)
 add_dependencies(kill_test placerec-server)
+placerec_add_test(observability_test SOURCES observability_test.cc LABEL server
+  LIBS placerec_server_test_support placerec_health_proto)
+add_dependencies(observability_test placerec-server)
