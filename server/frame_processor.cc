@@ -144,13 +144,10 @@ Result<FrameProcessor::Described> FrameProcessor::Describe(Pipeline& pipeline, c
 void FrameProcessor::RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
                               FrameRequest request, FrameCallback done) {
   const double queue_ms = MsSince(request.received);
-  Result<Described> described = Unavailable();
-  if (abandon_) {
-    described = Unavailable();
-  } else if (request.caller.Gone()) {
-    described = request.caller.GoneStatus();
-  } else {
-    described = Describe(pipeline, request.image, options_.thumbnails);
+  Result<Described> described = Unavailable();  // past the shutdown deadline
+  if (!abandon_) {
+    described = request.caller.Gone() ? Result<Described>(request.caller.GoneStatus())
+                                      : Describe(pipeline, request.image, options_.thumbnails);
   }
   request.image.clear();
   request.image.shrink_to_fit();
@@ -223,32 +220,26 @@ Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Des
   return outcome;
 }
 
-void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
+Result<QueryOutcome> FrameProcessor::AnswerQuery(Pipeline& pipeline, const QueryRequest& request) const {
+  if (request.caller.Gone()) return request.caller.GoneStatus();
   const Clock::time_point start = Clock::now();
-  Result<QueryOutcome> outcome = Unavailable();
-  if (abandon_) {
-    outcome = Unavailable();
-  } else if (request.caller.Gone()) {
-    outcome = request.caller.GoneStatus();
-  } else if (Result<Described> described = Describe(pipeline, request.image, false); !described.ok()) {
-    outcome = described.status();
-  } else {
-    QueryOutcome q;
-    q.counts = CountsOf(described->scene);
-    q.timings.stages = described->scene.timings;
-    q.timings.queue_ms = std::chrono::duration<double, std::milli>(start - request.received).count();
-    const Clock::time_point decide_start = Clock::now();
-    Result<std::vector<Loop>> candidates = database_.Query(described->scene, request.max_results);
-    q.timings.decide_ms = MsSince(decide_start);
-    q.timings.total_ms = MsSince(request.received);
-    if (candidates.ok()) {
-      q.candidates = std::move(*candidates);
-      outcome = std::move(q);
-    } else {
-      outcome = candidates.status();
-    }
-  }
-  done(std::move(outcome));
+  Result<Described> described = Describe(pipeline, request.image, false);
+  if (!described.ok()) return described.status();
+  QueryOutcome q;
+  q.counts = CountsOf(described->scene);
+  q.timings.stages = described->scene.timings;
+  q.timings.queue_ms = std::chrono::duration<double, std::milli>(start - request.received).count();
+  const Clock::time_point decide_start = Clock::now();
+  Result<std::vector<Loop>> candidates = database_.Query(described->scene, request.max_results);
+  if (!candidates.ok()) return candidates.status();
+  q.timings.decide_ms = MsSince(decide_start);
+  q.timings.total_ms = MsSince(request.received);
+  q.candidates = std::move(*candidates);
+  return q;
+}
+
+void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
+  done(abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(pipeline, request));
   Finished();
 }
 

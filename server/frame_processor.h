@@ -138,6 +138,7 @@ class FrameProcessor {
   void RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
                 FrameRequest request, FrameCallback done);
   void RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done);
+  Result<QueryOutcome> AnswerQuery(Pipeline& pipeline, const QueryRequest& request) const;
   Result<Described> Describe(Pipeline& pipeline, const std::string& image, bool want_thumbnail) const;
   void DrainLane(RobotLane& lane);
   Result<FrameOutcome> DecideStoreApply(FrameRequest& request, Described& described);
