@@ -1,48 +1,52 @@
 #!/usr/bin/env bash
 # Builds the tests with a sanitizer (gcc, PLACEREC_SANITIZE) and runs the
 # ones it is for:
-#   address: ASan + UBSan into build-asan/; the unit tests and the fuzz
+#   address: ASan + UBSan into build-asan/: the unit tests and the fuzz
 #            corpus replays (ctest -L 'unit|fuzz')
-#   thread:  TSan into build-tsan/; the tests that run threads: place
-#            database, storage, server (ctest -R on their suite names), with
-#            the suppressions of tests/tsan.supp for Debian's uninstrumented
-#            libraries
-# Only the test binaries (targets named *_test, fuzz_replay_*) and the
-# server they start are built, not the CLI or the benchmarks. Any sanitizer
-# report fails the run (halt_on_error). Extra arguments go to ctest.
+#   replay:  the same build, only the fuzz corpus replays (ctest -L fuzz):
+#            every parser of untrusted input on every seed and past crash
+#            input; what CI runs, since the whole address run is too long
+#   thread:  TSan into build-tsan/: the tests that run threads, i.e. the
+#            server and storage tests (ctest -L 'server|storage', whose
+#            placerec-server children run instrumented too) and the place
+#            database's (-R '^PlaceDatabase'); tests/tsan.supp suppresses
+#            races inside Debian's uninstrumented libraries
+# Only the test binaries are built (targets named *_test and fuzz_replay_*,
+# with what they start), not the CLI or the benchmarks. Any sanitizer report
+# fails the run (halt_on_error). Prints the build and test times.
 #
 #   bash scripts/sanitize.sh address
 #   JOBS=1 bash scripts/sanitize.sh thread
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ $# -lt 1 ] || { [ "$1" != address ] && [ "$1" != thread ]; }; then
-  echo "usage: $0 address|thread [ctest arguments...]" >&2
+if [ $# -ne 1 ] || ! [[ "$1" =~ ^(address|replay|thread)$ ]]; then
+  echo "usage: $0 address|replay|thread" >&2
   exit 2
 fi
 mode="$1"
-shift
 jobs="${JOBS:-$(nproc)}"
 export PLACEREC_DATA="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
+# Exported before the build too: test discovery runs the test binaries.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}"
 
-if [ "$mode" = address ]; then
-  build_dir=build-asan
-  select=(-L 'unit|fuzz')
-  # Exported before the build too: test discovery runs the test binaries.
-  export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
-  export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-else
-  build_dir=build-tsan
-  # GoogleTest suites of tests/core/place_database_test, tests/storage and
-  # tests/server (whose placerec-server children run instrumented too).
-  select=(-R '^(PlaceDatabase|Schema|SqliteStore|Service|Restart|BadInput|Overload|Security)')
-  export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}"
-fi
+case "$mode" in
+  address) sanitizer=address; build_dir=build-asan; targets='(_test|^fuzz_replay_.*)$' ;;
+  replay) sanitizer=address; build_dir=build-asan; targets='^fuzz_replay_' ;;
+  thread) sanitizer=thread; build_dir=build-tsan; targets='_test$' ;;
+esac
 
 start=$(date +%s)
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPLACEREC_SANITIZE="$mode"
-mapfile -t targets < <(cmake --build "$build_dir" --target help | sed -n 's/^\.\.\. \([A-Za-z0-9_.-]*\).*/\1/p' |
-                       grep -E '(_test|^fuzz_replay_.*)$')
-cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPLACEREC_SANITIZE="$sanitizer"
+mapfile -t names < <(cmake --build "$build_dir" --target help | sed -n 's/^\.\.\. \([A-Za-z0-9_.-]*\).*/\1/p' |
+                     grep -E "$targets")
+cmake --build "$build_dir" -j "$jobs" --target "${names[@]}"
 built=$(date +%s)
-ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" -LE 'soak|scale' "${select[@]}" "$@"
+run_ctest() { ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" -LE 'soak|scale' "$@"; }
+case "$mode" in
+  address) run_ctest -L 'unit|fuzz' ;;
+  replay) run_ctest -L fuzz ;;
+  thread) run_ctest -L 'server|storage' && run_ctest -R '^PlaceDatabase' ;;
+esac
 echo "sanitize: $mode: built in $(( built - start )) s, tests passed in $(( $(date +%s) - built )) s"
