@@ -14,8 +14,10 @@ add_library(placerec_core
   pipeline.cc
   sequence.cc
   evaluation.cc
+  descriptor_arena.cc
   descriptor_distance.cc
   object_matcher.cc
+  min_hash.cc
   landmark_index.cc
   place_database.cc
   thumbnail.cc

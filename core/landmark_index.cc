@@ -2,19 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <random>
 
 namespace placerec {
 namespace {
-
-// SplitMix64's finaliser: a good 64-bit mixing function for MinHash.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 // The SIFT-count window of Fig. 2: [n(1 - w), n(1 + w)].
 std::pair<int, int> CountWindow(int n, double w) {
@@ -58,7 +49,7 @@ LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options) : options_(opt
 }
 
 LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
-  // The set of (code slot, code) values of all descriptors.
+  // The (code slot, code) values of all descriptors.
   std::vector<std::uint32_t> codes;
   codes.reserve(static_cast<std::size_t>(descriptors.rows) * bit_pairs_.size());
   for (int r = 0; r < descriptors.rows; ++r) {
@@ -69,15 +60,7 @@ LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const 
       codes.push_back(static_cast<std::uint32_t>(c << 24) | code);
     }
   }
-  std::sort(codes.begin(), codes.end());
-  codes.erase(std::unique(codes.begin(), codes.end()), codes.end());
-  Sketch sketch;
-  for (int k = 0; k < kSketchSize; ++k) {
-    std::uint64_t lowest = std::numeric_limits<std::uint64_t>::max();
-    for (std::uint32_t code : codes) lowest = std::min(lowest, Mix(code ^ sketch_multipliers_[k]));
-    sketch[static_cast<std::size_t>(k)] = static_cast<std::uint16_t>(lowest >> 48);
-  }
-  return sketch;
+  return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
 }
 
 void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, SceneId scene) {
@@ -113,7 +96,7 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
         continue;
       }
       int equal = 0;
-      for (std::size_t k = 0; k < kSketchSize; ++k) equal += entry.sketch[k] == query[k];
+      for (std::size_t k = 0; k < query.size(); ++k) equal += entry.sketch[k] == query[k];
       if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
     }
   });

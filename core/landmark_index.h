@@ -31,6 +31,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/min_hash.h"
 #include "core/object_matcher.h"
 #include "core/place_types.h"
 #include "core/range_tree.h"
@@ -97,8 +98,7 @@ class LandmarkIndex {
   ProbeCounts probe_counts() const;
 
  private:
-  static constexpr int kSketchSize = 32;
-  using Sketch = std::array<std::uint16_t, kSketchSize>;
+  using Sketch = MinHashSketch;
 
   struct Landmark {
     LandmarkId id;
@@ -119,7 +119,7 @@ class LandmarkIndex {
 
   LandmarkIndexOptions options_;
   std::vector<std::vector<std::array<std::uint8_t, 2>>> bit_pairs_;  // per code: the bins each bit compares
-  std::array<std::uint64_t, kSketchSize> sketch_multipliers_;        // the MinHash functions
+  MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
   std::vector<Landmark> landmarks_;  // by slot
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;

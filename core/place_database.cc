@@ -37,6 +37,7 @@ Status PlaceDatabaseOptions::Validate() const {
   if (!(min_time_gap_s >= 0.0)) return InvalidArgumentError("min_time_gap_s must be >= 0");
   if (max_candidates < 1) return InvalidArgumentError("max_candidates must be >= 1");
   if (geometry.min_inliers < 8) return InvalidArgumentError("geometry min_inliers must be >= 8");
+  if (arena.chunk_bytes < (std::size_t{1} << 20)) return InvalidArgumentError("arena chunk_bytes must be >= 1 MB");
   if (geometry.ransac_threshold_px <= 0.0) {
     return InvalidArgumentError("geometry ransac_threshold_px must be > 0");
   }
@@ -55,7 +56,7 @@ StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, d
 }
 
 PlaceDatabase::PlaceDatabase(const PlaceDatabaseOptions& options)
-    : options_(options), landmarks_(options.index) {}
+    : options_(options), arena_(options.arena), landmarks_(options.index) {}
 
 PlaceDatabase::~PlaceDatabase() = default;
 
@@ -251,6 +252,7 @@ void PlaceDatabase::Apply(const Decision& decision) {
   const StoredScene& c = decision.scene;
   SceneEntry& entry = scenes_[c.id];
   entry.scene = c;
+  for (StoredObject& o : entry.scene.objects) o.descriptors = arena_.Copy(o.descriptors);
   entry.index_object = decision.index_object;
   for (const ObjectKey& key : decision.promoted) {
     const auto it = scenes_.find(key.scene);
@@ -293,7 +295,9 @@ std::optional<StoredScene> PlaceDatabase::GetScene(SceneId id) const {
   std::shared_lock lock(mutex_);
   const auto it = scenes_.find(id);
   if (it == scenes_.end()) return std::nullopt;
-  return it->second.scene;
+  StoredScene copy = it->second.scene;
+  for (StoredObject& o : copy.objects) o.descriptors = o.descriptors.clone();  // off the arena
+  return copy;
 }
 
 std::optional<double> PlaceDatabase::LastCaptureTime(const RobotId& robot) const {

@@ -28,6 +28,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/descriptor_arena.h"
 #include "core/landmark_index.h"
 #include "core/object_matcher.h"
 #include "core/place_types.h"
@@ -77,6 +78,7 @@ struct PlaceDatabaseOptions {
   // index objects were not re-observed (README "Loop closing").
   bool probe_with_all_objects = true;
   GeometricCheckOptions geometry;
+  DescriptorArenaOptions arena;  // where the stored scenes' descriptors live (huge pages)
 
   Status Validate() const;
 };
@@ -147,7 +149,7 @@ class PlaceDatabase {
   // Writes nothing.
   Result<std::vector<Loop>> Query(const SceneDescription& scene, int max_results) const;
 
-  // A stored scene, or nullopt.
+  // A copy of a stored scene that owns its descriptors, or nullopt.
   std::optional<StoredScene> GetScene(SceneId id) const;
 
   // The capture time of the robot's latest applied frame, or nullopt for a
@@ -188,6 +190,9 @@ class PlaceDatabase {
 
   const PlaceDatabaseOptions options_;
   mutable std::shared_mutex mutex_;
+  // Declared before everything that points into it. Stored scenes' (and
+  // so landmarks') descriptor matrices are views into it.
+  DescriptorArena arena_;                                              // guarded by mutex_
   std::unordered_map<SceneId, SceneEntry, SceneIdHash> scenes_;        // guarded by mutex_
   std::unordered_map<std::string, RobotState> robots_;                 // guarded by mutex_
   std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_

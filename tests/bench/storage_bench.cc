@@ -31,7 +31,8 @@
 // descriptor matrices, freed as it goes), once by RebuildIndex into an
 // empty place database. Restore's share is their difference; it includes
 // touching fresh memory for the index, whose floor on this machine is
-// measured beside it (one buffer of the index's size, written once).
+// measured beside it (the index's size copied once into a fresh
+// DescriptorArena, after the rebuilt index is freed).
 // The file lives under --dir (a new temporary folder by default) and is
 // deleted at the end unless --keep. The page cache is warm (the file was
 // just written).
@@ -51,6 +52,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/descriptor_arena.h"
 #include "core/image_decode.h"
 #include "core/pipeline.h"
 #include "core/place_database.h"
@@ -272,15 +274,14 @@ struct RebuildRow {
   std::size_t memory_bytes = 0;
 };
 
-// Writes and first-touches one buffer of `bytes`: what fresh memory costs here.
+// Copies `bytes` into a fresh DescriptorArena, 1 MB at a time, as Restore
+// copies descriptors: what fresh memory costs here, with huge pages.
 double FirstTouchSeconds(std::size_t bytes) {
+  const cv::Mat block(8192, 128, CV_8U, cv::Scalar(1));
   const auto start = Clock::now();
-  std::unique_ptr<char[]> buffer = std::make_unique_for_overwrite<char[]>(bytes);
-  std::memset(buffer.get(), 1, bytes);
-  const double s = Seconds(start, Clock::now());
-  volatile char sink = buffer[bytes / 2];
-  (void)sink;
-  return s;
+  DescriptorArena arena(DescriptorArenaOptions{});
+  for (std::size_t copied = 0; copied < bytes; copied += block.total()) arena.Copy(block);
+  return Seconds(start, Clock::now());
 }
 
 Result<RebuildRow> MeasureRebuild(const SqliteStoreOptions& options, int scenes) {
@@ -426,7 +427,7 @@ int Run(const BenchArgs& args) {
                 r.read_s, r.rebuild_s, r.rebuild_s - r.read_s, static_cast<double>(r.memory_bytes) / 1e9,
                 r.first_touch_s, r.counts_ms, r.fill_s);
   }
-  std::printf("  index-GB = PlaceDatabase::stats().memory_bytes; touch-s = writing that many bytes of fresh memory "
+  std::printf("  index-GB = PlaceDatabase::stats().memory_bytes; touch-s = copying that many bytes into a fresh DescriptorArena "
               "once (this machine's floor for any rebuild of that size)\n");
   std::printf("\nwall time %.1f s\n", Seconds(start, Clock::now()));
 

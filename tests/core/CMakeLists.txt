@@ -3,6 +3,8 @@ placerec_add_test(random_walker_test SOURCES dirichlet_solver_test.cc random_wal
 placerec_add_test(equations_test SOURCES equations_test.cc)
 placerec_add_test(jigsaw_test SOURCES jigsaw_test.cc)
 placerec_add_test(range_tree_test SOURCES range_tree_test.cc)
+placerec_add_test(descriptor_arena_test SOURCES descriptor_arena_test.cc)
+placerec_add_test(min_hash_test SOURCES min_hash_test.cc)
 placerec_add_test(superpixels_test SOURCES superpixels_test.cc)
 placerec_add_test(pipeline_test SOURCES pipeline_test.cc LABEL data)
 placerec_add_test(sift_database_test SOURCES sift_database_test.cc LABEL data)

@@ -2,6 +2,7 @@
 // descriptors: index objects (re-observation), landmarks (found or joined),
 // step 5 (object counts, matched fraction, time gap, other robots), the
 // read-only query and the rebuild from stored decisions.
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -205,6 +206,24 @@ TEST_F(PlaceDatabaseTest, BadInputIsRefusedAndChangesNothing) {
   EXPECT_TRUE(empty.scene.objects.empty());
 }
 
+TEST_F(PlaceDatabaseTest, AStoredSceneCopyOwnsItsDescriptorsAfterTheDatabaseIsGone) {
+  std::optional<StoredScene> copy;
+  Decision d;
+  {
+    PlaceDatabase db(PlaceDatabaseOptions{});
+    d = Submit(db, View(place_a_, 0, 6), "r1", 0.0);
+    copy = db.GetScene(d.scene.id);
+    ASSERT_TRUE(copy.has_value());
+    // The database keeps its own copy of the descriptors, not the decision's.
+    const std::optional<StoredScene> again = db.GetScene(d.scene.id);
+    EXPECT_NE(again->objects[0].descriptors.data, d.scene.objects[0].descriptors.data);
+  }
+  ASSERT_EQ(copy->objects.size(), d.scene.objects.size());
+  for (std::size_t i = 0; i < copy->objects.size(); ++i) {
+    EXPECT_EQ(cv::countNonZero(copy->objects[i].descriptors != d.scene.objects[i].descriptors), 0) << i;
+  }
+}
+
 TEST(PlaceDatabaseOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_TRUE(PlaceDatabaseOptions{}.Validate().ok());
   PlaceDatabaseOptions bad;
@@ -215,6 +234,9 @@ TEST(PlaceDatabaseOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_FALSE(bad.Validate().ok());
   bad = PlaceDatabaseOptions{};
   bad.index.count_window = 1.5;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = PlaceDatabaseOptions{};
+  bad.arena.chunk_bytes = 4096;
   EXPECT_FALSE(bad.Validate().ok());
 }
 
