@@ -1,26 +1,25 @@
 #!/usr/bin/env bash
-# Builds the tests with a sanitizer (gcc, PLACEREC_SANITIZE) and runs the
-# ones it is for:
+# Builds tests with a sanitizer (gcc, PLACEREC_SANITIZE) and runs the ones
+# it is for:
 #   address: ASan + UBSan into build-asan/: the unit tests and the fuzz
-#            corpus replays (ctest -L 'unit|fuzz')
-#   replay:  the same build, only the fuzz corpus replays (ctest -L fuzz):
-#            every parser of untrusted input on every seed and past crash
-#            input; what CI runs, since the whole address run is too long
+#            corpus replays (ctest -L 'unit|fuzz'), building only those
+#            (target placerec_unit_tests and fuzz_replay_*); what CI runs
+#   all:     the same build with every test binary and what they start,
+#            the whole default suite (ctest -LE 'soak|scale'); by hand
 #   thread:  TSan into build-tsan/: the tests that run threads, i.e. the
 #            server and storage tests (ctest -L 'server|storage', whose
 #            placerec-server children run instrumented too) and the place
 #            database's (-R '^PlaceDatabase'); tests/tsan.supp suppresses
-#            races inside Debian's uninstrumented libraries
-# Only the test binaries are built (targets named *_test and fuzz_replay_*,
-# with what they start), not the CLI or the benchmarks. Any sanitizer report
-# fails the run (halt_on_error). Prints the build and test times.
+#            reports from inside Debian's uninstrumented libraries
+# Any sanitizer report fails the run (halt_on_error). Prints the build and
+# test times.
 #
 #   bash scripts/sanitize.sh address
 #   JOBS=1 bash scripts/sanitize.sh thread
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ $# -ne 1 ] || ! [[ "$1" =~ ^(address|replay|thread)$ ]]; then
-  echo "usage: $0 address|replay|thread" >&2
+if [ $# -ne 1 ] || ! [[ "$1" =~ ^(address|all|thread)$ ]]; then
+  echo "usage: $0 address|all|thread" >&2
   exit 2
 fi
 mode="$1"
@@ -32,8 +31,8 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}"
 
 case "$mode" in
-  address) sanitizer=address; build_dir=build-asan; targets='(_test|^fuzz_replay_.*)$' ;;
-  replay) sanitizer=address; build_dir=build-asan; targets='^fuzz_replay_' ;;
+  address) sanitizer=address; build_dir=build-asan; targets='^(placerec_unit_tests|fuzz_replay_.*)$' ;;
+  all) sanitizer=address; build_dir=build-asan; targets='(_test|^fuzz_replay_.*)$' ;;
   thread) sanitizer=thread; build_dir=build-tsan; targets='_test$' ;;
 esac
 
@@ -43,10 +42,13 @@ mapfile -t names < <(cmake --build "$build_dir" --target help | sed -n 's/^\.\.\
                      grep -E "$targets")
 cmake --build "$build_dir" -j "$jobs" --target "${names[@]}"
 built=$(date +%s)
-run_ctest() { ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" -LE 'soak|scale' "$@"; }
+run_ctest() { ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" "$@"; }
 case "$mode" in
   address) run_ctest -L 'unit|fuzz' ;;
-  replay) run_ctest -L fuzz ;;
-  thread) run_ctest -L 'server|storage' && run_ctest -R '^PlaceDatabase' ;;
+  all) run_ctest -LE 'soak|scale' ;;
+  thread)
+    run_ctest -L 'server|storage'
+    run_ctest -R '^PlaceDatabase'
+    ;;
 esac
 echo "sanitize: $mode: built in $(( built - start )) s, tests passed in $(( $(date +%s) - built )) s"

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Soak: open-loop load at 70% of the measured capacity with several robots
 # against a real server for a given time (default 600 s), sampling the
-# server's resident memory, file descriptors, threads and -wal size. Fails
-# when, after the first fifth (warm-up), resident memory grows by 5% or more,
-# the descriptor or thread count changes, the -wal file exceeds its bound, or
-# any answer other than OK / RESOURCE_EXHAUSTED comes back.
+# server's resident memory, the index's own memory (GetStats
+# index_memory_bytes, through the placerec CLI), file descriptors, threads
+# and -wal size. Every frame is a new scene kept in memory, so resident
+# memory must grow by what the index holds; what is measured for leaks is
+# the rest, resident memory minus the index. Fails when, after the first
+# fifth (warm-up), that rest grows by 5% or more, the descriptor or thread
+# count changes, the -wal file exceeds its bound, or any answer other than
+# OK / RESOURCE_EXHAUSTED comes back.
 #   bash scripts/soak.sh [SECONDS] [ROBOTS]          (CI runs 60 s)
 # Needs a build (scripts/build.sh) and the shared data ($PLACEREC_DATA).
 set -euo pipefail
@@ -32,12 +36,14 @@ rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.ar
 echo "soak: capacity ${capacity} frames/s; ${duration} s at 70% (${rate} frames/s per robot, ${robots} robots)"
 
 sample() {
-  local rss fds threads wal
+  local rss fds threads wal index
+  index=$("$bin/placerec" stats --server "$address" --json |
+          python3 -c "import json,sys; print(json.load(sys.stdin)['index_memory_bytes'] // 1024)")
   rss=$(awk '/VmRSS/ {print $2}' "/proc/$server_pid/status")
   threads=$(awk '/Threads/ {print $2}' "/proc/$server_pid/status")
   fds=$(ls "/proc/$server_pid/fd" | wc -l)
   wal=$(stat -c %s "$work/soak.db-wal" 2>/dev/null || echo 0)
-  echo "$(date +%s) $rss $fds $threads $wal"
+  echo "$(date +%s) $rss $fds $threads $wal $index"
 }
 "$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --rate "$rate" \
   --duration "$duration" --json >"$work/soak.json" &
@@ -51,8 +57,9 @@ import json, sys
 rows = [list(map(int, l.split())) for l in open(sys.argv[1]) if l.strip()]
 load = json.load(open(sys.argv[2]))
 warm = rows[len(rows) // 5:]
-rss0, rss1 = warm[0][1], max(r[1] for r in warm)
-growth = (rss1 - rss0) / rss0 * 100
+rss0, rss1 = warm[0][1], warm[-1][1]
+rest = [r[1] - r[5] for r in warm]  # resident kB not held by the index
+growth = (max(rest) - rest[0]) / rest[0] * 100
 fds = {r[2] for r in warm}
 threads = {r[3] for r in warm}
 wal_max = max(r[4] for r in rows)
@@ -61,11 +68,13 @@ for c, n in load.get("stream_errors", {}).items(): codes["stream " + c] = n
 bad = {c: n for c, n in codes.items() if c not in ("OK", "RESOURCE_EXHAUSTED")}
 print(f"soak: {load.get('accepted', '?')} frames accepted, {load.get('accepted_per_s', '?')} frames/s, "
       f"p99 {load.get('latency_ms', {}).get('p99', '?')} ms")
-print(f"soak: resident memory after warm-up {rss0} kB -> max {rss1} kB ({growth:+.2f}%)")
+print(f"soak: resident memory after warm-up {rss0} kB -> {rss1} kB ({(rss1 - rss0) / rss0 * 100:+.1f}%), "
+      f"of which the index {warm[0][5]} kB -> {warm[-1][5]} kB")
+print(f"soak: resident memory minus the index {rest[0]} kB -> max {max(rest)} kB ({growth:+.2f}%)")
 print(f"soak: file descriptors {sorted(fds)}, threads {sorted(threads)}, -wal max {wal_max / 1e6:.1f} MB")
 print(f"soak: answers by status {codes}")
 failed = []
-if growth >= 5: failed.append("resident memory grew by 5% or more")
+if growth >= 5: failed.append("resident memory beside the index grew by 5% or more")
 if max(fds) - min(fds) > 2: failed.append("file descriptors not flat")
 if max(threads) - min(threads) > 2: failed.append("threads not flat")
 if wal_max > 80 << 20: failed.append("-wal file over 80 MB")

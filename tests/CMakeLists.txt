@@ -13,6 +13,7 @@ function(placerec_add_test name)
   if(NOT ARG_LABEL)
     set(ARG_LABEL unit)
   endif()
+  set_property(GLOBAL APPEND PROPERTY PLACEREC_TESTS_${ARG_LABEL} ${name})
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}" LABELS ${ARG_LABEL})
@@ -29,3 +30,8 @@ add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(bench)
 add_subdirectory(fuzz)
+
+# placerec_unit_tests: every test binary labelled "unit", what
+# scripts/sanitize.sh address builds (and CI runs) without the rest.
+get_property(placerec_unit_test_targets GLOBAL PROPERTY PLACEREC_TESTS_unit)
+add_custom_target(placerec_unit_tests DEPENDS ${placerec_unit_test_targets})
