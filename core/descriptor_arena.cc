@@ -52,11 +52,13 @@ unsigned char* DescriptorArena::Allocate(std::size_t bytes) {
   used_bytes_ += padded;
   if (padded > options_.chunk_bytes) {
     // Apart from the chunk being filled, whose rest is still used.
-    oversized_.emplace_back(padded, options_.huge_pages);
-    return oversized_.back().data();
+    const Chunk& chunk = oversized_.emplace_back(padded, options_.huge_pages);
+    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
+    return chunk.data();
   }
   if (chunks_.empty() || used_in_last_ + padded > chunks_.back().size()) {
-    chunks_.emplace_back(options_.chunk_bytes, options_.huge_pages);
+    const Chunk& chunk = chunks_.emplace_back(options_.chunk_bytes, options_.huge_pages);
+    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
     used_in_last_ = 0;
   }
   unsigned char* at = chunks_.back().data() + used_in_last_;
@@ -67,19 +69,34 @@ unsigned char* DescriptorArena::Allocate(std::size_t bytes) {
 cv::Mat DescriptorArena::Copy(const cv::Mat& source) {
   if (source.empty()) return cv::Mat(source.rows, source.cols, source.type());
   const std::size_t row_bytes = static_cast<std::size_t>(source.cols) * source.elemSize();
-  unsigned char* data = Allocate(row_bytes * static_cast<std::size_t>(source.rows));
+  unsigned char* data = nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    data = Allocate(row_bytes * static_cast<std::size_t>(source.rows));
+  }
   cv::Mat copy(source.rows, source.cols, source.type(), data);
   source.copyTo(copy);  // into the given buffer: the sizes and type match, so copyTo does not reallocate
   return copy;
 }
 
+bool DescriptorArena::Holds(const cv::Mat& m) const {
+  if (m.empty()) return false;
+  std::lock_guard lock(mutex_);
+  auto after = chunk_ends_.upper_bound(m.data);  // the first chunk ending beyond the data
+  return after != chunk_ends_.end() && m.data >= after->second;
+}
+
 std::size_t DescriptorArena::mapped_bytes() const {
+  std::lock_guard lock(mutex_);
   std::size_t bytes = 0;
   for (const Chunk& chunk : chunks_) bytes += chunk.size();
   for (const Chunk& chunk : oversized_) bytes += chunk.size();
   return bytes;
 }
 
-std::size_t DescriptorArena::used_bytes() const { return used_bytes_; }
+std::size_t DescriptorArena::used_bytes() const {
+  std::lock_guard lock(mutex_);
+  return used_bytes_;
+}
 
 }  // namespace placerec

@@ -12,10 +12,13 @@
 // 3.5-10 GB/s with 2 MB pages; README "Storage", "Figures"). So descriptors
 // are copied into large chunks that ask for transparent huge pages, one
 // fault per 2 MB. The database forgets nothing yet, so chunks are released
-// only with the arena. Thread-compatible: the caller serialises Copy.
+// only with the arena. Thread-safe: a rebuild fills it from its reading
+// thread while the restoring thread uses it.
 #pragma once
 
 #include <cstddef>
+#include <map>
+#include <mutex>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -39,6 +42,9 @@ class DescriptorArena {
   // std::bad_alloc when no memory can be mapped, as operator new does.
   cv::Mat Copy(const cv::Mat& source);
 
+  // Whether the matrix's data lies in this arena (a Copy's result).
+  bool Holds(const cv::Mat& m) const;
+
   std::size_t mapped_bytes() const;  // address space of all chunks
   std::size_t used_bytes() const;    // bytes handed out, with alignment padding
 
@@ -60,13 +66,15 @@ class DescriptorArena {
     std::size_t size_ = 0;
   };
 
-  unsigned char* Allocate(std::size_t bytes);
+  unsigned char* Allocate(std::size_t bytes);  // mutex_ held
 
   const DescriptorArenaOptions options_;
-  std::vector<Chunk> chunks_;     // of chunk_bytes; the last one is being filled
-  std::vector<Chunk> oversized_;  // one per copy larger than chunk_bytes
-  std::size_t used_in_last_ = 0;
-  std::size_t used_bytes_ = 0;
+  mutable std::mutex mutex_;
+  std::vector<Chunk> chunks_;     // of chunk_bytes; the last one is being filled; guarded by mutex_
+  std::vector<Chunk> oversized_;  // one per copy larger than chunk_bytes; guarded by mutex_
+  std::map<const unsigned char*, const unsigned char*> chunk_ends_;  // end -> start of every chunk; guarded by mutex_
+  std::size_t used_in_last_ = 0;  // guarded by mutex_
+  std::size_t used_bytes_ = 0;    // guarded by mutex_
 };
 
 }  // namespace placerec

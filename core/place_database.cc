@@ -247,12 +247,27 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   return decision;
 }
 
-void PlaceDatabase::Apply(const Decision& decision) {
+void PlaceDatabase::Apply(const Decision& decision) { Insert(decision, decision.scene); }
+
+void PlaceDatabase::Restore(Decision&& decision) {
+  StoredScene scene = std::move(decision.scene);
+  Insert(decision, std::move(scene));
+}
+
+void PlaceDatabase::PrepareRestore(Decision& decision) {
+  for (StoredObject& o : decision.scene.objects) o.descriptors = arena_.Copy(o.descriptors);
+}
+
+// `scene` is the decision's scene, taken apart from it so that Restore can
+// move it in.
+void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
+  for (StoredObject& o : scene.objects) {
+    if (!arena_.Holds(o.descriptors)) o.descriptors = arena_.Copy(o.descriptors);
+  }
   std::unique_lock lock(mutex_);
-  const StoredScene& c = decision.scene;
-  SceneEntry& entry = scenes_[c.id];
-  entry.scene = c;
-  for (StoredObject& o : entry.scene.objects) o.descriptors = arena_.Copy(o.descriptors);
+  SceneEntry& entry = scenes_[scene.id];
+  entry.scene = std::move(scene);
+  const StoredScene& c = entry.scene;
   entry.index_object = decision.index_object;
   for (const ObjectKey& key : decision.promoted) {
     const auto it = scenes_.find(key.scene);

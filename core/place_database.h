@@ -141,8 +141,16 @@ class PlaceDatabase {
 
   // Rebuild: the same as Apply for a decision read back from storage.
   // Scene ids must come in increasing order; later Decide calls take ids
-  // above the largest restored.
+  // above the largest restored. The rvalue form takes the scene over
+  // instead of copying it.
   void Restore(const Decision& decision) { Apply(decision); }
+  void Restore(Decision&& decision);
+
+  // Rebuild, on a thread that reads decisions ahead of Restore: moves the
+  // decision's descriptors into the database's memory now, so that filling
+  // fresh memory (most of a rebuild's time) runs beside the restoring
+  // thread. Changes nothing the index answers from. Thread-safe.
+  void PrepareRestore(Decision& decision);
 
   // The candidate places for an image, ranked by score, at most max_results;
   // every salient object probes the range tree and no time gap applies.
@@ -174,6 +182,7 @@ class PlaceDatabase {
     std::vector<bool> index_object;  // per object: an index object
   };
 
+  void Insert(const Decision& decision, StoredScene scene);
   const StoredObject* FindObject(const ObjectKey& key) const;
   bool IsIndexObject(const ObjectKey& key) const;
   void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
@@ -192,7 +201,7 @@ class PlaceDatabase {
   mutable std::shared_mutex mutex_;
   // Declared before everything that points into it. Stored scenes' (and
   // so landmarks') descriptor matrices are views into it.
-  DescriptorArena arena_;                                              // guarded by mutex_
+  DescriptorArena arena_;                                              // thread-safe itself
   std::unordered_map<SceneId, SceneEntry, SceneIdHash> scenes_;        // guarded by mutex_
   std::unordered_map<std::string, RobotState> robots_;                 // guarded by mutex_
   std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_

@@ -6,10 +6,12 @@
 # and -wal size. Every frame is a new scene kept in memory, so resident
 # memory must grow by what the index holds; what is measured for leaks is
 # the rest, resident memory minus the index. Fails when, after the first
-# fifth (warm-up), that rest grows by 5% or more, the descriptor or thread
+# fifth (warm-up), that rest grows by 5% or more (mean of the last fifth of
+# the samples against the first fifth), the descriptor or thread
 # count changes, the -wal file exceeds its bound, or any answer other than
 # OK / RESOURCE_EXHAUSTED comes back.
 #   bash scripts/soak.sh [SECONDS] [ROBOTS]          (CI runs 60 s)
+#   SAMPLES_OUT=FILE ...   also keep the samples (time, RSS kB, fds, threads, -wal bytes, index kB)
 # Needs a build (scripts/build.sh) and the shared data ($PLACEREC_DATA).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,8 +30,10 @@ server_pid=$!
 for _ in $(seq 1 600); do [ -s "$work/port" ] && break; sleep 0.1; done
 address="$(cat "$work/port")"
 
-# Capacity: closed loop (as fast as answered) for a short while.
-"$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --duration 15 --json \
+# Capacity: closed loop (as fast as answered) for 45 s, long enough for the
+# database to hold every place of the sequence several times, so that each
+# frame's decision compares as many candidates as it will later.
+"$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --duration 45 --json \
   >"$work/capacity.json"
 capacity=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['accepted_per_s'])" "$work/capacity.json")
 rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.argv[2]), 3))" "$capacity" "$robots")
@@ -52,6 +56,7 @@ while kill -0 "$load_pid" 2>/dev/null; do sample >>"$work/samples.txt"; sleep 2;
 wait "$load_pid"
 sample >>"$work/samples.txt"
 
+if [ -n "${SAMPLES_OUT:-}" ]; then cp "$work/samples.txt" "$SAMPLES_OUT"; fi
 python3 - "$work/samples.txt" "$work/soak.json" <<'PY'
 import json, sys
 rows = [list(map(int, l.split())) for l in open(sys.argv[1]) if l.strip()]
@@ -59,7 +64,12 @@ load = json.load(open(sys.argv[2]))
 warm = rows[len(rows) // 5:]
 rss0, rss1 = warm[0][1], warm[-1][1]
 rest = [r[1] - r[5] for r in warm]  # resident kB not held by the index
-growth = (max(rest) - rest[0]) / rest[0] * 100
+# Growth as a trend: the mean over the last fifth of the samples after
+# warm-up against the mean over the first fifth, so that the frames in
+# flight at one sample (a few MB up or down) do not read as a leak.
+fifth = max(1, len(rest) // 5)
+rest_early, rest_late = sum(rest[:fifth]) / fifth, sum(rest[-fifth:]) / fifth
+growth = (rest_late - rest_early) / rest_early * 100
 fds = {r[2] for r in warm}
 threads = {r[3] for r in warm}
 wal_max = max(r[4] for r in rows)
@@ -70,7 +80,8 @@ print(f"soak: {load.get('accepted', '?')} frames accepted, {load.get('accepted_p
       f"p99 {load.get('latency_ms', {}).get('p99', '?')} ms")
 print(f"soak: resident memory after warm-up {rss0} kB -> {rss1} kB ({(rss1 - rss0) / rss0 * 100:+.1f}%), "
       f"of which the index {warm[0][5]} kB -> {warm[-1][5]} kB")
-print(f"soak: resident memory minus the index {rest[0]} kB -> max {max(rest)} kB ({growth:+.2f}%)")
+print(f"soak: resident memory minus the index {rest_early:.0f} kB -> {rest_late:.0f} kB ({growth:+.2f}%; "
+      f"range {min(rest)}-{max(rest)} kB)")
 print(f"soak: file descriptors {sorted(fds)}, threads {sorted(threads)}, -wal max {wal_max / 1e6:.1f} MB")
 print(f"soak: answers by status {codes}")
 failed = []

@@ -1,7 +1,9 @@
 // RebuildIndex: the stored decisions replayed into an empty place
-// database. One thread reads and decodes them (ForEachDecision) while the
-// caller's thread restores them: SQLite's read and the descriptors' first
-// touch of fresh memory overlap Restore's range-tree inserts.
+// database. One thread reads and decodes them (ForEachDecision) and moves
+// their descriptors into the database's memory (PrepareRestore) while the
+// caller's thread restores them: SQLite's read and the first touch of fresh
+// memory, most of a rebuild's time on a VM, overlap Restore's range-tree
+// inserts.
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -74,6 +76,7 @@ Result<RebuildReport> RebuildIndex(Store& store, PlaceDatabase& database) {
   Status read;
   std::thread reader([&] {
     read = store.ForEachDecision([&](Decision&& decision) {
+      database.PrepareRestore(decision);
       queue.Push(std::move(decision));
       return Status::Ok();
     });
@@ -82,7 +85,7 @@ Result<RebuildReport> RebuildIndex(Store& store, PlaceDatabase& database) {
   RebuildReport report;
   while (std::optional<Decision> decision = queue.Pop()) {
     Tally(*decision, report);
-    database.Restore(*decision);
+    database.Restore(std::move(*decision));
   }
   reader.join();
   if (!read.ok()) return read;  // the database holds what came before the error: discard it

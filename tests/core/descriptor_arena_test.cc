@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -70,6 +71,39 @@ TEST(DescriptorArena, CopiesAViewRowByRowAndAnEmptyMatrix) {
   const cv::Mat empty = arena.Copy(cv::Mat(0, 128, CV_8U));
   EXPECT_EQ(empty.rows, 0);
   EXPECT_EQ(empty.cols, 128);
+}
+
+TEST(DescriptorArena, HoldsItsCopiesOnly) {
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, true});
+  std::mt19937 rng(10);
+  const cv::Mat heap = RandomRows(30, rng);
+  const cv::Mat small = arena.Copy(heap);
+  const cv::Mat big = arena.Copy(RandomRows(10000, rng));  // its own chunk
+  EXPECT_TRUE(arena.Holds(small));
+  EXPECT_TRUE(arena.Holds(big));
+  EXPECT_TRUE(arena.Holds(big.rowRange(9000, 9001)));
+  EXPECT_FALSE(arena.Holds(heap));
+  EXPECT_FALSE(arena.Holds(cv::Mat()));
+}
+
+TEST(DescriptorArena, TwoThreadsCopyingAtOnceGetSeparateIntactCopies) {
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, true});
+  std::vector<cv::Mat> originals[2];
+  std::vector<cv::Mat> copies[2];
+  std::mt19937 rng(11);
+  for (auto& o : originals) {
+    for (int i = 0; i < 300; ++i) o.push_back(RandomRows(1 + i % 61, rng));
+  }
+  std::thread threads[2];
+  for (int t = 0; t < 2; ++t) {
+    threads[t] = std::thread([&, t] {
+      for (const cv::Mat& m : originals[t]) copies[t].push_back(arena.Copy(m));
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int t = 0; t < 2; ++t) {
+    for (std::size_t i = 0; i < copies[t].size(); ++i) ASSERT_TRUE(Equal(originals[t][i], copies[t][i])) << t << " " << i;
+  }
 }
 
 }  // namespace

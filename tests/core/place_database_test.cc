@@ -4,6 +4,7 @@
 // read-only query and the rebuild from stored decisions.
 #include <optional>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -167,6 +168,22 @@ TEST_F(PlaceDatabaseTest, QueryRanksWithoutWriting) {
   EXPECT_EQ(db.Query(View(place_b_, 1, 8), 0).status().code(), StatusCode::kInvalidArgument);
 }
 
+// The same scenes, landmarks, descriptors and query answers in both.
+void ExpectSameAnswers(const PlaceDatabase& original, const PlaceDatabase& rebuilt, const SceneDescription& probe) {
+  EXPECT_EQ(rebuilt.stats().scenes, original.stats().scenes);
+  EXPECT_EQ(rebuilt.stats().landmarks, original.stats().landmarks);
+  EXPECT_EQ(rebuilt.stats().descriptors, original.stats().descriptors);
+  Result<std::vector<Loop>> a = original.Query(probe, 5);
+  Result<std::vector<Loop>> b = rebuilt.Query(probe, 5);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_FALSE(a->empty());
+  ASSERT_EQ(a->size(), b->size());
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    EXPECT_EQ((*a)[i].scene, (*b)[i].scene);
+    EXPECT_DOUBLE_EQ((*a)[i].score, (*b)[i].score);
+  }
+}
+
 TEST_F(PlaceDatabaseTest, RestoringTheStoredDecisionsGivesTheSameAnswers) {
   PlaceDatabase original(PlaceDatabaseOptions{});
   std::vector<Decision> stored;
@@ -174,20 +191,23 @@ TEST_F(PlaceDatabaseTest, RestoringTheStoredDecisionsGivesTheSameAnswers) {
   stored.push_back(Submit(original, View(place_a_, 1, 8), "r1", 10.0));
   stored.push_back(Submit(original, View(place_b_, 0, 8), "r2", 20.0));
   stored.push_back(Submit(original, View(place_b_, 1, 8), "r2", 30.0));
+  const SceneDescription probe = View(place_a_, 1, 8);
+
   PlaceDatabase rebuilt(PlaceDatabaseOptions{});
   for (const Decision& d : stored) rebuilt.Restore(d);
-  EXPECT_EQ(rebuilt.stats().scenes, original.stats().scenes);
-  EXPECT_EQ(rebuilt.stats().landmarks, original.stats().landmarks);
-  EXPECT_EQ(rebuilt.stats().descriptors, original.stats().descriptors);
-  const SceneDescription probe = View(place_a_, 1, 8);
-  Result<std::vector<Loop>> a = original.Query(probe, 5);
-  Result<std::vector<Loop>> b = rebuilt.Query(probe, 5);
-  ASSERT_TRUE(a.ok() && b.ok());
-  ASSERT_EQ(a->size(), b->size());
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    EXPECT_EQ((*a)[i].scene, (*b)[i].scene);
-    EXPECT_DOUBLE_EQ((*a)[i].score, (*b)[i].score);
-  }
+  ExpectSameAnswers(original, rebuilt, probe);
+
+  // As RebuildIndex does it: descriptors moved in by another thread, then
+  // each decision restored by move.
+  PlaceDatabase moved(PlaceDatabaseOptions{});
+  std::vector<Decision> copies = stored;
+  std::thread reader([&] {
+    for (Decision& d : copies) moved.PrepareRestore(d);
+  });
+  reader.join();
+  for (Decision& d : copies) moved.Restore(std::move(d));
+  ExpectSameAnswers(original, moved, probe);
+
   // New ids continue after the largest restored one.
   Result<Decision> next = rebuilt.Decide(probe, RobotId{"r1"}, 500.0);
   ASSERT_TRUE(next.ok());
