@@ -62,6 +62,8 @@ FrameProcessor::FrameProcessor(const FrameProcessorOptions& options, PlaceDataba
       on_loops_(std::move(on_loops)) {
   workers_.reserve(static_cast<std::size_t>(options.worker_threads));
   for (int i = 0; i < options.worker_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  deciders_.reserve(static_cast<std::size_t>(options.decide_threads));
+  for (int i = 0; i < options.decide_threads; ++i) deciders_.emplace_back([this] { DeciderLoop(); });
 }
 
 FrameProcessor::~FrameProcessor() { Shutdown(Clock::now()); }
@@ -116,6 +118,30 @@ void FrameProcessor::WorkerLoop() {
   }
 }
 
+// A lane may be scheduled more than once: DrainLane returns at once when
+// another decider is already draining it, and that one sees the new frame.
+void FrameProcessor::ScheduleDrain(std::shared_ptr<RobotLane> lane) {
+  {
+    std::lock_guard lock(mutex_);
+    lanes_to_drain_.push_back(std::move(lane));
+  }
+  drain_ready_.notify_one();
+}
+
+void FrameProcessor::DeciderLoop() {
+  for (;;) {
+    std::shared_ptr<RobotLane> lane;
+    {
+      std::unique_lock lock(mutex_);
+      drain_ready_.wait(lock, [&] { return deciders_stopping_ || !lanes_to_drain_.empty(); });
+      if (lanes_to_drain_.empty()) return;  // stopping, and the workers have scheduled their last
+      lane = std::move(lanes_to_drain_.front());
+      lanes_to_drain_.pop_front();
+    }
+    DrainLane(*lane);
+  }
+}
+
 void FrameProcessor::Finished() {
   std::lock_guard lock(mutex_);
   --in_flight_;
@@ -156,7 +182,7 @@ void FrameProcessor::RunFrame(Pipeline& pipeline, std::uint64_t ticket, const st
     lane->ready.emplace(ticket,
                         RobotLane::Ready{std::move(request), std::move(described), std::move(done), queue_ms});
   }
-  DrainLane(*lane);
+  ScheduleDrain(lane);
 }
 
 void FrameProcessor::DrainLane(RobotLane& lane) {
@@ -256,6 +282,15 @@ void FrameProcessor::Shutdown(Clock::time_point deadline) {
   work_ready_.notify_all();
   for (std::thread& worker : workers_) {
     if (worker.joinable()) worker.join();
+  }
+  // Every lane a worker scheduled is drained before the deciders stop.
+  {
+    std::lock_guard lock(mutex_);
+    deciders_stopping_ = true;
+  }
+  drain_ready_.notify_all();
+  for (std::thread& decider : deciders_) {
+    if (decider.joinable()) decider.join();
   }
 }
 

@@ -1,9 +1,10 @@
 // The frame path of the service, without gRPC: a bounded pool of workers
-// that run the pipeline on frames of many robots in parallel, then decide,
-// store and apply each robot's frames one at a time in the order they were
-// admitted (architecture.md: "committed before the robot is answered", "a
-// robot's frames are decided in capture order; different robots run in
-// parallel").
+// that run the pipeline on frames of many robots in parallel, and a few
+// decider threads that then decide, store and apply each robot's frames one
+// at a time in the order they were admitted (architecture.md: "committed
+// before the robot is answered", "a robot's frames are decided in capture
+// order; different robots run in parallel"). The deciders wait for the
+// commit (fsync) so that a pipeline worker never does.
 //
 //   FrameProcessor processor(options, database, store, on_loops);
 //   Status admitted = processor.SubmitFrame(std::move(request), [](Result<FrameOutcome> r) { ... });
@@ -41,6 +42,7 @@ using Clock = std::chrono::steady_clock;
 struct FrameProcessorOptions {
   int worker_threads = 2;        // pipelines running at once
   int queue_depth = 8;           // admitted frames beyond the running ones
+  int decide_threads = 2;        // threads deciding, storing and applying frames (robots' lanes) at once
   PipelineOptions pipeline;      // one Pipeline per worker
   bool thumbnails = true;        // encode a thumbnail per stored scene
   ThumbnailOptions thumbnail;
@@ -135,6 +137,8 @@ class FrameProcessor {
   // Admits the task make_task builds (under mutex_) or refuses.
   Status Admit(const std::function<Task()>& make_task);
   void WorkerLoop();
+  void DeciderLoop();
+  void ScheduleDrain(std::shared_ptr<RobotLane> lane);
   void RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
                 FrameRequest request, FrameCallback done);
   void RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done);
@@ -159,7 +163,11 @@ class FrameProcessor {
   bool stopping_ = false;                                             // guarded by mutex_
   std::unordered_map<std::string, std::shared_ptr<RobotLane>> lanes_;  // guarded by mutex_
   std::atomic<bool> abandon_{false};  // past the shutdown deadline: fail instead of working
+  std::deque<std::shared_ptr<RobotLane>> lanes_to_drain_;  // guarded by mutex_
+  bool deciders_stopping_ = false;                         // guarded by mutex_
+  std::condition_variable drain_ready_;
   std::vector<std::thread> workers_;
+  std::vector<std::thread> deciders_;
 };
 
 }  // namespace placerec::server

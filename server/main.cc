@@ -64,6 +64,7 @@ FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
   FrameProcessorOptions p;
   p.worker_threads = options.worker_threads;
   p.queue_depth = options.queue_depth;
+  p.decide_threads = options.decide_threads;
   p.pipeline = options.pipeline;
   p.thumbnails = options.thumbnails;
   p.thumbnail = options.thumbnail;

@@ -26,6 +26,10 @@ void AddNetworkFlags(CLI::App& app, ServerOptions& o) {
 void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--workers", o.worker_threads, "Frames processed in parallel")->capture_default_str();
   app.add_option("--queue-depth", o.queue_depth, "Frames admitted beyond those in workers")->capture_default_str();
+  app.add_option("--decide-threads", o.decide_threads,
+                 "Threads that decide, commit and apply frames in each robot's order (pipeline workers never wait "
+                 "for a commit)")
+      ->capture_default_str();
   app.add_option("--stream-window", o.stream_window, "Frames of one stream in flight")->capture_default_str();
   app.add_option("--max-message-bytes", o.max_message_bytes, "Largest request message")->capture_default_str();
   app.add_option("--max-image-bytes", o.pipeline.limits.max_bytes, "Largest encoded image")->capture_default_str();
@@ -61,6 +65,7 @@ Status ServerOptions::Validate() const {
   if (listen.empty()) return InvalidArgumentError("--listen is empty");
   if (worker_threads < 1 || worker_threads > 256) return InvalidArgumentError("--workers must be in [1, 256]");
   if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
+  if (decide_threads < 1 || decide_threads > 64) return InvalidArgumentError("--decide-threads must be in [1, 64]");
   if (stream_window < 1 || stream_window > 64) return InvalidArgumentError("--stream-window must be in [1, 64]");
   if (max_message_bytes < 1024 || max_message_bytes > (1LL << 31) - 1) {
     return InvalidArgumentError("--max-message-bytes must be in [1024, 2^31)");

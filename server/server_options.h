@@ -35,6 +35,7 @@ struct ServerOptions {
   std::string tokens_file;                  // "TOKEN NAME ROLE" lines; no file: no per-call authentication
   int worker_threads = 2;                   // frames processed in parallel: one per core on the 2-core target
   int queue_depth = 8;                      // frames admitted beyond the ones in workers; more get RESOURCE_EXHAUSTED
+  int decide_threads = 2;                   // threads deciding and committing frames, so pipeline workers never wait on fsync
   int stream_window = 2;                    // frames of one stream in flight at once (flow control)
   std::int64_t max_message_bytes = 20 << 20;  // largest gRPC message accepted (an image plus a little)
   double max_future_skew_s = 86400.0;       // capture times further ahead of the server clock are refused
