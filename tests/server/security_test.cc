@@ -4,11 +4,9 @@
 // another) and a tokens file, called over gRPC by each kind of caller.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <map>
-#include <sstream>
 
 #include <grpcpp/grpcpp.h>
 #include <opencv2/core.hpp>
@@ -17,6 +15,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "server/auth.h"
 #include "tests/server/server_test_support.h"
+#include "tests/test_certificates.h"
 
 namespace placerec::testing {
 namespace {
@@ -36,65 +35,15 @@ constexpr char kTokensFile[] =
 constexpr Rpc kAllRpcs[] = {Rpc::kSubmitImage, Rpc::kStreamFrames, Rpc::kQueryPlace, Rpc::kListLoops,
                             Rpc::kWatchLoops,  Rpc::kGetScene,     Rpc::kGetStats};
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 void WriteText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
-// The PEM files of one test run, made by openssl.
-struct Certificates {
-  fs::path ca, server_cert, server_key, client_cert, client_key, rogue_cert, rogue_key;
-};
-
-// EC P-256 keys: quick to make, and what gRPC's TLS stack negotiates anyway.
-std::string NewKeyAndRequest(const std::string& name, const std::string& subject) {
-  return "openssl req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout " + name + ".key -out " + name +
-         ".csr -subj " + subject;
-}
-
-std::string SignedBy(const std::string& ca, const std::string& name, const std::string& extensions_file,
-                     int serial) {
-  return "openssl x509 -req -in " + name + ".csr -CA " + ca + ".pem -CAkey " + ca + ".key -set_serial " +
-         std::to_string(serial) + " -days 2 -out " + name + ".pem -extfile " + extensions_file;
-}
-
-std::string SelfSignedCa(const std::string& name, const std::string& subject) {
-  return "openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout " + name +
-         ".key -out " + name + ".pem -days 2 -subj " + subject;
-}
-
-// Empty when every openssl command succeeded, else the failing command.
-std::string MakeCertificates(const fs::path& dir) {
-  WriteText(dir / "server.ext", "subjectAltName=IP:127.0.0.1,DNS:localhost\nextendedKeyUsage=serverAuth\n");
-  WriteText(dir / "client.ext", "extendedKeyUsage=clientAuth\n");
-  const std::vector<std::string> commands = {
-      SelfSignedCa("ca", "/CN=placerec-test-ca"),
-      NewKeyAndRequest("server", "/CN=localhost"),
-      SignedBy("ca", "server", "server.ext", 1),
-      NewKeyAndRequest("client", "/CN=robot-alpha"),
-      SignedBy("ca", "client", "client.ext", 2),
-      SelfSignedCa("rogue-ca", "/CN=another-ca"),
-      NewKeyAndRequest("rogue", "/CN=robot-alpha"),
-      SignedBy("rogue-ca", "rogue", "client.ext", 3),
-  };
-  for (const std::string& command : commands) {
-    const std::string line = "cd '" + dir.string() + "' && " + command + " >>openssl.log 2>&1";
-    if (std::system(line.c_str()) != 0) return command + "\n" + ReadText(dir / "openssl.log");
-  }
-  return {};
-}
-
-std::shared_ptr<grpc::ChannelCredentials> TlsClient(const Certificates& certs, const fs::path& cert,
+std::shared_ptr<grpc::ChannelCredentials> TlsClient(const TestCertificates& certs, const fs::path& cert,
                                                     const fs::path& key) {
   grpc::SslCredentialsOptions options;
-  options.pem_root_certs = ReadText(certs.ca);
+  options.pem_root_certs = ReadTextFile(certs.ca);
   if (!cert.empty()) {
-    options.pem_cert_chain = ReadText(cert);
-    options.pem_private_key = ReadText(key);
+    options.pem_cert_chain = ReadTextFile(cert);
+    options.pem_private_key = ReadTextFile(key);
   }
   return grpc::SslCredentials(options);
 }
@@ -238,9 +187,7 @@ class SecurityTest : public ::testing::Test {
   static void SetUpTestSuite() {
     certificates_dir_ = std::make_unique<TempDir>();
     const fs::path& dir = certificates_dir_->path();
-    certificate_error_ = MakeCertificates(dir);
-    certs_ = {dir / "ca.pem",     dir / "server.pem", dir / "server.key", dir / "client.pem",
-              dir / "client.key", dir / "rogue.pem",  dir / "rogue.key"};
+    certificate_error_ = MakeTestCertificates(dir, certs_);
   }
   static void TearDownTestSuite() { certificates_dir_.reset(); }
 
@@ -268,14 +215,14 @@ class SecurityTest : public ::testing::Test {
 
   static std::unique_ptr<TempDir> certificates_dir_;
   static std::string certificate_error_;
-  static Certificates certs_;
+  static TestCertificates certs_;
   TempDir dir_;
   ServerProcess server_;
 };
 
 std::unique_ptr<TempDir> SecurityTest::certificates_dir_;
 std::string SecurityTest::certificate_error_;
-Certificates SecurityTest::certs_;
+TestCertificates SecurityTest::certs_;
 
 TEST_F(SecurityTest, MutualTlsRefusesAClientWithoutACertificate) {
   ASSERT_TRUE(server_.Start(MutualTlsArgs())) << server_.log();
