@@ -18,6 +18,7 @@ add_library(placerec_core
   descriptor_distance.cc
   object_matcher.cc
   min_hash.cc
+  descriptor_codes.cc
   landmark_index.cc
   place_database.cc
   thumbnail.cc

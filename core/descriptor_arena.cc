@@ -79,6 +79,13 @@ cv::Mat DescriptorArena::Copy(const cv::Mat& source) {
   return copy;
 }
 
+void DescriptorArena::Adopt(ExternalDescriptorMemory memory) {
+  if (memory.data == nullptr || memory.bytes == 0) return;
+  std::lock_guard lock(mutex_);
+  chunk_ends_.emplace(memory.data + memory.bytes, memory.data);
+  adopted_.push_back(std::move(memory.owner));
+}
+
 bool DescriptorArena::Holds(const cv::Mat& m) const {
   if (m.empty()) return false;
   std::lock_guard lock(mutex_);

@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <vector>
 
@@ -28,6 +29,16 @@ namespace placerec {
 struct DescriptorArenaOptions {
   std::size_t chunk_bytes = std::size_t{64} << 20;  // one mapping; a larger copy gets a chunk of its own
   bool huge_pages = true;                           // madvise(MADV_HUGEPAGE) on each chunk (Linux)
+};
+
+// Memory that descriptors already lie in and may stay in, uncopied: a
+// read-only mapping of the descriptor file storage/ keeps beside its
+// database, whose pages the page cache holds already. `owner` keeps it
+// valid (it unmaps when the last holder lets go).
+struct ExternalDescriptorMemory {
+  std::shared_ptr<const void> owner;
+  const unsigned char* data = nullptr;
+  std::size_t bytes = 0;
 };
 
 class DescriptorArena {
@@ -42,7 +53,11 @@ class DescriptorArena {
   // std::bad_alloc when no memory can be mapped, as operator new does.
   cv::Mat Copy(const cv::Mat& source);
 
-  // Whether the matrix's data lies in this arena (a Copy's result).
+  // Descriptors in `memory` count as held from now on (Holds), so they are
+  // never copied; the arena keeps `memory.owner` until it is destroyed.
+  void Adopt(ExternalDescriptorMemory memory);
+
+  // Whether the matrix's data lies in this arena: a Copy's result or adopted memory.
   bool Holds(const cv::Mat& m) const;
 
   std::size_t mapped_bytes() const;  // address space of all chunks
@@ -72,7 +87,8 @@ class DescriptorArena {
   mutable std::mutex mutex_;
   std::vector<Chunk> chunks_;     // of chunk_bytes; the last one is being filled; guarded by mutex_
   std::vector<Chunk> oversized_;  // one per copy larger than chunk_bytes; guarded by mutex_
-  std::map<const unsigned char*, const unsigned char*> chunk_ends_;  // end -> start of every chunk; guarded by mutex_
+  std::vector<std::shared_ptr<const void>> adopted_;  // owners of adopted memory; guarded by mutex_
+  std::map<const unsigned char*, const unsigned char*> chunk_ends_;  // end -> start of every chunk and adopted range; guarded by mutex_
   std::size_t used_in_last_ = 0;  // guarded by mutex_
   std::size_t used_bytes_ = 0;    // guarded by mutex_
 };

@@ -30,20 +30,10 @@ Status LandmarkIndexOptions::Validate() const {
   return Status::Ok();
 }
 
-LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options) : options_(options) {
-  // Fixed seeds: the codes, and so the answers, are the same in every
+LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options)
+    : options_(options), coder_(options.codes_per_descriptor, options.code_bits) {
+  // Fixed seed: the sketches, and so the answers, are the same in every
   // process, which the rebuild from storage relies on.
-  std::mt19937 rng(20090);
-  std::uniform_int_distribution<int> bin(0, 127);
-  bit_pairs_.resize(static_cast<std::size_t>(options_.codes_per_descriptor));
-  for (auto& pairs : bit_pairs_) {
-    for (int b = 0; b < options_.code_bits; ++b) {
-      std::uint8_t i = static_cast<std::uint8_t>(bin(rng));
-      std::uint8_t j = static_cast<std::uint8_t>(bin(rng));
-      while (j == i) j = static_cast<std::uint8_t>(bin(rng));
-      pairs.push_back({i, j});
-    }
-  }
   std::mt19937_64 rng64(20091);
   for (std::uint64_t& m : sketch_multipliers_) m = rng64();
 }
@@ -51,15 +41,7 @@ LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options) : options_(opt
 LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
   // The (code slot, code) values of all descriptors.
   std::vector<std::uint32_t> codes;
-  codes.reserve(static_cast<std::size_t>(descriptors.rows) * bit_pairs_.size());
-  for (int r = 0; r < descriptors.rows; ++r) {
-    const std::uint8_t* d = descriptors.ptr<std::uint8_t>(r);
-    for (std::size_t c = 0; c < bit_pairs_.size(); ++c) {
-      std::uint32_t code = 0;
-      for (const auto& [i, j] : bit_pairs_[c]) code = (code << 1) | (d[i] > d[j] ? 1u : 0u);
-      codes.push_back(static_cast<std::uint32_t>(c << 24) | code);
-    }
-  }
+  coder_.Append(descriptors, codes);
   return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
 }
 
@@ -68,7 +50,9 @@ void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, Sce
   const std::uint32_t slot = static_cast<std::uint32_t>(landmarks_.size());
   Landmark& landmark = landmarks_.emplace_back();
   landmark.id = id;
-  landmark.object = object;  // cv::Mat shares the descriptor bytes with the stored scene
+  // The descriptor matrix shares its bytes with the stored scene; the
+  // keypoints are left out: matching a landmark reads descriptors only.
+  landmark.object.descriptors = object.descriptors;
   landmark.scenes = {scene};
   slot_of_.emplace(id, slot);
   tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});

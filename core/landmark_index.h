@@ -31,6 +31,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/descriptor_codes.h"
 #include "core/min_hash.h"
 #include "core/object_matcher.h"
 #include "core/place_types.h"
@@ -102,7 +103,7 @@ class LandmarkIndex {
 
   struct Landmark {
     LandmarkId id;
-    StoredObject object;          // the founding object's descriptors and keypoints
+    StoredObject object;          // the founding object's descriptors only (shared, not copied)
     std::vector<SceneId> scenes;  // ascending
   };
   // What a range-tree leaf holds per landmark: the sketch sits in the leaf
@@ -118,7 +119,7 @@ class LandmarkIndex {
   std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi) const;
 
   LandmarkIndexOptions options_;
-  std::vector<std::vector<std::array<std::uint8_t, 2>>> bit_pairs_;  // per code: the bins each bit compares
+  DescriptorCoder coder_;                                            // the descriptors' binary codes
   MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
   std::vector<Landmark> landmarks_;  // by slot

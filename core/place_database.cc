@@ -255,8 +255,12 @@ void PlaceDatabase::Restore(Decision&& decision) {
 }
 
 void PlaceDatabase::PrepareRestore(Decision& decision) {
-  for (StoredObject& o : decision.scene.objects) o.descriptors = arena_.Copy(o.descriptors);
+  for (StoredObject& o : decision.scene.objects) {
+    if (!arena_.Holds(o.descriptors)) o.descriptors = arena_.Copy(o.descriptors);
+  }
 }
+
+void PlaceDatabase::AdoptDescriptorMemory(ExternalDescriptorMemory memory) { arena_.Adopt(std::move(memory)); }
 
 // `scene` is the decision's scene, taken apart from it so that Restore can
 // move it in.

@@ -146,11 +146,17 @@ class PlaceDatabase {
   void Restore(const Decision& decision) { Apply(decision); }
   void Restore(Decision&& decision);
 
-  // Rebuild, on a thread that reads decisions ahead of Restore: moves the
-  // decision's descriptors into the database's memory now, so that filling
-  // fresh memory (most of a rebuild's time) runs beside the restoring
-  // thread. Changes nothing the index answers from. Thread-safe.
+  // Rebuild, on a thread that reads decisions ahead of Restore: copies the
+  // decision's descriptors into the database's memory now (those in adopted
+  // memory stay where they are), so that filling fresh memory runs beside
+  // the restoring thread. Changes nothing the index answers from. Thread-safe.
   void PrepareRestore(Decision& decision);
+
+  // Rebuild: descriptors that lie in `memory` (a mapping of the stored
+  // descriptors) are kept where they are, never copied, and `memory` lives
+  // as long as the database. Call before restoring decisions that point
+  // into it. Thread-safe.
+  void AdoptDescriptorMemory(ExternalDescriptorMemory memory);
 
   // The candidate places for an image, ranked by score, at most max_results;
   // every salient object probes the range tree and no time gap applies.

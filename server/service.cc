@@ -207,7 +207,7 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServer
     response->set_loops(counts->loops);
     response->set_landmarks(static_cast<std::int64_t>(index.landmarks));
     response->set_index_memory_bytes(static_cast<std::int64_t>(index.memory_bytes));
-    response->set_database_bytes(counts->file_bytes + counts->wal_bytes);
+    response->set_database_bytes(counts->file_bytes + counts->wal_bytes + counts->descriptor_file_bytes);
     response->set_uptime_s(SecondsSince(context_.started));
     response->set_queued_frames(context_.processor.in_flight());
     response->set_worker_threads(context_.processor.worker_threads());

@@ -4,6 +4,7 @@ add_library(placerec_storage
   sqlite_handle.cc
   schema.cc
   blob_codec.cc
+  descriptor_file.cc
   frame_validation.cc
   frame_inserter.cc
   frame_writer.cc

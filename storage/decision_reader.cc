@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "storage/blob_codec.h"
+#include "storage/descriptor_file.h"
 #include "storage/schema.h"
 
 namespace placerec::storage {
@@ -36,6 +37,7 @@ class Cursor {
 }  // namespace
 
 struct DecisionReader::Statements {
+  Statement descriptor_file;
   Statement robots;
   Statement scenes;
   Statement objects;
@@ -48,8 +50,12 @@ struct DecisionReader::Statements {
 // One pass over the tables, one scene at a time.
 class DecisionReader::Scan {
  public:
-  explicit Scan(Statements& s)
+  // `mapped`: the descriptor file's committed bytes; `in_place`: its rows
+  // become views into it instead of copies.
+  Scan(Statements& s, const ExternalDescriptorMemory& mapped, bool in_place)
       : statements_(s),
+        mapped_(mapped),
+        in_place_(in_place),
         scenes_(s.scenes),
         objects_(s.objects),
         features_(s.features),
@@ -132,7 +138,7 @@ class DecisionReader::Scan {
       object.area = o.Double(5);
       object.saliency = o.Double(6);
       const int rows = o.Int(7);
-      Result<cv::Mat> descriptors = DecodeDescriptors(features_.row().Blob(1), rows);
+      Result<cv::Mat> descriptors = Descriptors(features_.row(), rows);
       Result<std::vector<cv::Point2f>> keypoints = DecodeKeypoints(features_.row().Blob(2), rows);
       for (const Status* s : {&descriptors.status(), &keypoints.status()}) {
         if (!s->ok()) return Loss(scene.id, "object " + std::to_string(i) + ": " + s->message());
@@ -143,6 +149,24 @@ class DecisionReader::Scan {
       if (Status s = features_.Next(); !s.ok()) return s;
     }
     return Status::Ok();
+  }
+
+  // From the descriptor file (column 3: the offset), or from the blob for a
+  // row written at schema version 1 (offset NULL).
+  Result<cv::Mat> Descriptors(const StatementUse& features, int rows) const {
+    if (features.IsNull(3)) return DecodeDescriptors(features.Blob(1), rows);
+    const std::int64_t offset = features.Int64(3);
+    const std::int64_t bytes = std::int64_t{rows} * kDescriptorBytes;
+    if (offset < kDescriptorFileHeaderBytes || offset % kDescriptorBytes != 0 ||
+        offset + bytes > static_cast<std::int64_t>(mapped_.bytes)) {
+      return Status(StatusCode::kDataLoss, "descriptor offset " + std::to_string(offset) + " (" +
+                                               std::to_string(rows) + " rows) lies outside the committed " +
+                                               std::to_string(mapped_.bytes) + " bytes of the descriptor file");
+    }
+    if (rows == 0) return cv::Mat();
+    // The mapping is read-only; the place database only ever reads stored descriptors.
+    cv::Mat view(rows, kDescriptorBytes, CV_8U, const_cast<unsigned char*>(mapped_.data + offset));
+    return in_place_ ? view : view.clone();
   }
 
   // landmark_of in Decision order; index_object and promoted follow from it
@@ -195,6 +219,8 @@ class DecisionReader::Scan {
   }
 
   Statements& statements_;
+  const ExternalDescriptorMemory& mapped_;
+  const bool in_place_;
   std::unordered_map<std::int64_t, RobotId> robots_;
   Cursor scenes_;
   Cursor objects_;
@@ -204,17 +230,20 @@ class DecisionReader::Scan {
 };
 
 DecisionReader::DecisionReader(Connection& connection, std::unique_ptr<Statements> statements)
-    : connection_(&connection), statements_(std::move(statements)) {}
+    : connection_(&connection),
+      descriptor_path_(DescriptorFilePath(connection.path())),
+      statements_(std::move(statements)) {}
 DecisionReader::DecisionReader(DecisionReader&&) noexcept = default;
 DecisionReader& DecisionReader::operator=(DecisionReader&&) noexcept = default;
 DecisionReader::~DecisionReader() = default;
 
 Result<DecisionReader> DecisionReader::Prepare(Connection& connection) {
   const char* const sql[] = {
+      "SELECT file_id, end_offset FROM descriptor_file WHERE id = 1",
       "SELECT id, name FROM robots",
       "SELECT id, robot_id, capture_time, width, height, sift_total, object_count FROM scenes ORDER BY id",
       "SELECT id, bbox_x, bbox_y, bbox_width, bbox_height, area, saliency, sift_count FROM objects ORDER BY id",
-      "SELECT object_id, descriptors, keypoints FROM object_features ORDER BY object_id",
+      "SELECT object_id, descriptors, keypoints, descriptor_offset FROM object_features ORDER BY object_id",
       "SELECT decision_scene, object_scene, object_index, landmark_scene, landmark_index FROM landmark_assignments "
       "ORDER BY decision_scene, position",
       "SELECT l.id, l.query_scene, l.other_scene, r.name, s.capture_time, l.score, l.inliers FROM loops l "
@@ -224,17 +253,31 @@ Result<DecisionReader> DecisionReader::Prepare(Connection& connection) {
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
   std::vector<Statement>& s = *prepared;
-  return DecisionReader(connection, std::make_unique<Statements>(Statements{std::move(s[0]), std::move(s[1]),
-                                                                     std::move(s[2]), std::move(s[3]),
-                                                                     std::move(s[4]), std::move(s[5]),
-                                                                     std::move(s[6])}));
+  return DecisionReader(connection, std::make_unique<Statements>(Statements{
+                                        std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]),
+                                        std::move(s[4]), std::move(s[5]), std::move(s[6]), std::move(s[7])}));
 }
 
-Status DecisionReader::ForEach(const std::function<Status(Decision&&)>& visit) {
+// The committed end as this snapshot sees it (the header alone when the
+// database names no file yet: nothing can point into one).
+Result<std::int64_t> DecisionReader::CommittedDescriptorEnd() {
+  StatementUse use(statements_->descriptor_file);
+  Result<bool> row = use.Step();
+  if (!row.ok()) return row.status();
+  return *row ? use.Int64(1) : kDescriptorFileHeaderBytes;
+}
+
+Status DecisionReader::ForEach(const std::function<Status(Decision&&)>& visit,
+                               const std::function<void(ExternalDescriptorMemory)>& adopt) {
   Result<Transaction> snapshot = Transaction::Begin(*connection_, TransactionKind::kDeferred);
   if (!snapshot.ok()) return snapshot.status();
+  Result<std::int64_t> end = CommittedDescriptorEnd();
+  if (!end.ok()) return end.status();
+  Result<ExternalDescriptorMemory> mapped = MapDescriptorFile(descriptor_path_, *end);
+  if (!mapped.ok()) return mapped.status();
+  if (adopt) adopt(*mapped);
   {
-    Scan scan(*statements_);
+    Scan scan(*statements_, *mapped, static_cast<bool>(adopt));
     if (Status s = scan.Run(visit); !s.ok()) return s;
   }
   return snapshot->Commit();

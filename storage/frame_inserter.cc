@@ -30,6 +30,7 @@ struct FrameInserter::Statements {
   Statement loop_scene;
   Statement insert_loop;
   Statement insert_pair;
+  Statement set_descriptor_end;
 };
 
 FrameInserter::FrameInserter(std::unique_ptr<Statements> statements) : statements_(std::move(statements)) {}
@@ -46,7 +47,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
       "INSERT INTO thumbnails(scene_id, jpeg) VALUES (?1, ?2)",
       "INSERT INTO objects(id, scene_id, idx, sift_count, bbox_x, bbox_y, bbox_width, bbox_height, area, saliency, "
       "is_index, landmark_scene, landmark_index) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
-      "INSERT INTO object_features(object_id, descriptors, keypoints) VALUES (?1, ?2, ?3)",
+      "INSERT INTO object_features(object_id, descriptors, keypoints, descriptor_offset) VALUES (?1, ?2, ?3, ?4)",
       "UPDATE objects SET is_index = 1, landmark_scene = ?2, landmark_index = ?3 WHERE id = ?1 AND is_index = 0",
       "SELECT landmark_scene, landmark_index FROM objects WHERE id = ?1",
       "INSERT INTO landmark_assignments(decision_scene, position, object_scene, object_index, landmark_scene, "
@@ -56,6 +57,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
       "INSERT INTO loops(query_scene, other_scene, score, inliers, found_time) VALUES (?1, ?2, ?3, ?4, ?5)",
       "INSERT INTO loop_pairs(loop_id, position, query_index, other_index, correspondences) "
       "VALUES (?1, ?2, ?3, ?4, ?5)",
+      "UPDATE descriptor_file SET end_offset = ?1 WHERE id = 1",
   };
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
@@ -63,7 +65,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
   return FrameInserter(std::make_unique<Statements>(
       Statements{std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]), std::move(s[4]), std::move(s[5]),
                  std::move(s[6]), std::move(s[7]), std::move(s[8]), std::move(s[9]), std::move(s[10]),
-                 std::move(s[11])}));
+                 std::move(s[11]), std::move(s[12])}));
 }
 
 Result<std::int64_t> FrameInserter::RobotRow(const RobotId& robot) {
@@ -101,7 +103,8 @@ Status FrameInserter::InsertScene(const FrameRecord& frame, std::int64_t robot_r
   return thumbnail.Bind(1, scene.id.value).BindBlob(2, frame.thumbnail_jpeg).Run();
 }
 
-Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmarks& landmarks) {
+Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmarks& landmarks,
+                                    DescriptorFile& descriptors) {
   const StoredScene& scene = decision.scene;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
     const StoredObject& o = scene.objects[i];
@@ -126,8 +129,10 @@ Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmar
       }
       if (Status s = insert.Run(); !s.ok()) return s;
     }
+    Result<std::int64_t> offset = descriptors.Append(DescriptorBytes(o.descriptors, scratch_));
+    if (!offset.ok()) return offset.status();
     StatementUse features(statements_->insert_features);
-    features.Bind(1, row).BindBlob(2, DescriptorBytes(o.descriptors, scratch_)).BindBlob(3, KeypointBytes(o.keypoints));
+    features.Bind(1, row).BindBlob(2, {}).BindBlob(3, KeypointBytes(o.keypoints)).Bind(4, *offset);
     if (Status s = features.Run(); !s.ok()) return s;
   }
   return Status::Ok();
@@ -223,12 +228,13 @@ Result<LoopRecord> FrameInserter::InsertLoop(const FrameRecord& frame, const Loo
   return record;
 }
 
-Result<std::vector<LoopRecord>> FrameInserter::Insert(const FrameRecord& frame, const FrameLandmarks& landmarks) {
+Result<std::vector<LoopRecord>> FrameInserter::Insert(const FrameRecord& frame, const FrameLandmarks& landmarks,
+                                                      DescriptorFile& descriptors) {
   const Decision& decision = frame.decision;
   Result<std::int64_t> robot = RobotRow(decision.scene.robot);
   if (!robot.ok()) return robot.status();
   if (Status s = InsertScene(frame, *robot); !s.ok()) return s;
-  if (Status s = InsertObjects(decision, landmarks); !s.ok()) return s;
+  if (Status s = InsertObjects(decision, landmarks, descriptors); !s.ok()) return s;
   if (Status s = Promote(decision, landmarks); !s.ok()) return s;
   if (Status s = InsertAssignments(decision); !s.ok()) return s;
   std::vector<LoopRecord> loops;
@@ -239,6 +245,13 @@ Result<std::vector<LoopRecord>> FrameInserter::Insert(const FrameRecord& frame, 
     loops.push_back(std::move(*record));
   }
   return loops;
+}
+
+Status FrameInserter::SetDescriptorEnd(std::int64_t end) {
+  StatementUse update(statements_->set_descriptor_end);
+  if (Status s = update.Bind(1, end).Run(); !s.ok()) return s;
+  if (update.Changes() != 1) return InternalError("the database names no descriptor file");
+  return Status::Ok();
 }
 
 }  // namespace placerec::storage

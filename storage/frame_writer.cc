@@ -8,11 +8,14 @@
 
 namespace placerec::storage {
 
-FrameWriter::FrameWriter(Connection connection, FrameInserter inserter, const FrameWriterOptions& options)
+FrameWriter::FrameWriter(Connection connection, FrameInserter inserter, DescriptorFile descriptors,
+                         const FrameWriterOptions& options)
     : options_(options),
       wal_path_(connection.path() + "-wal"),
       connection_(std::move(connection)),
       inserter_(std::move(inserter)),
+      descriptors_(std::move(descriptors)),
+      committed_descriptor_end_(descriptors_.end()),
       thread_([this] { Run(); }) {}
 
 FrameWriter::~FrameWriter() {
@@ -73,9 +76,16 @@ std::vector<FrameWriter::Pending> FrameWriter::TakeGroup() {
 }
 
 Result<std::vector<LoopRecord>> FrameWriter::WriteInSavepoint(const Pending& pending) {
+  const std::int64_t descriptors_start = descriptors_.end();
+  Result<std::vector<LoopRecord>> loops = InsertInSavepoint(pending);
+  if (!loops.ok()) descriptors_.Rewind(descriptors_start);
+  return loops;
+}
+
+Result<std::vector<LoopRecord>> FrameWriter::InsertInSavepoint(const Pending& pending) {
   Result<Savepoint> savepoint = Savepoint::Begin(connection_);
   if (!savepoint.ok()) return savepoint.status();
-  Result<std::vector<LoopRecord>> loops = inserter_.Insert(pending.frame, pending.landmarks);
+  Result<std::vector<LoopRecord>> loops = inserter_.Insert(pending.frame, pending.landmarks, descriptors_);
   if (!loops.ok()) return loops.status();  // the savepoint's destructor rolls the frame back
   if (Status s = savepoint->Release(); !s.ok()) return s;
   return loops;
@@ -97,7 +107,13 @@ void FrameWriter::CommitGroup(std::vector<Pending>& group) {
       outcomes[i].reset();
     }
   }
+  if (lost.ok()) lost = CommitDescriptors();
   if (lost.ok()) lost = transaction->Commit();
+  if (lost.ok()) {
+    committed_descriptor_end_ = descriptors_.end();
+  } else {
+    descriptors_.Rewind(committed_descriptor_end_);
+  }
   int committed = 0;
   for (std::size_t i = 0; i < group.size(); ++i) {
     if (!outcomes[i] || outcomes[i]->ok()) {
@@ -118,6 +134,14 @@ void FrameWriter::CommitGroup(std::vector<Pending>& group) {
     }
     group[i].done.set_value(FrameWritten{std::move(outcomes[i]->value()), committed});
   }
+}
+
+// The group's descriptors durable, then their end recorded in the
+// transaction (descriptor_file.h: every committed offset points at synced bytes).
+Status FrameWriter::CommitDescriptors() {
+  if (descriptors_.end() == committed_descriptor_end_) return Status::Ok();
+  if (Status s = descriptors_.Sync(); !s.ok()) return s;
+  return inserter_.SetDescriptorEnd(descriptors_.end());
 }
 
 // Non-blocking: a reader still using the WAL makes the checkpoint give up

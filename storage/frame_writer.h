@@ -2,17 +2,20 @@
 // validated frame and waits; the thread takes up to
 // max_frames_per_transaction queued frames into one BEGIN IMMEDIATE
 // transaction, one SAVEPOINT per frame (a frame that fails is rolled back
-// alone), commits, and only then answers each caller. When the commit
-// fails, every frame of the group gets the error. After answering, it
+// alone, its descriptors rewound), makes the group's descriptors durable
+// (descriptor_file.h: fdatasync before COMMIT), records the file's new end,
+// commits, and only then answers each caller. When the commit fails, every
+// frame of the group gets the error and the descriptor file goes back to
+// its committed end. After answering, it
 // checkpoints the WAL with TRUNCATE once the -wal file is over
 // wal_truncate_bytes.
 //
-//   FrameWriter writer(std::move(connection), std::move(inserter), options);
+//   FrameWriter writer(std::move(connection), std::move(inserter), std::move(descriptor_file), options);
 //   Result<FrameWritten> written = writer.Write(std::move(frame), landmarks);
 //
 // Thread-safe: Write and Flush may be called from any thread at once.
-// mutex_ guards the queue and the counters; the connection and the
-// inserter belong to the writer thread.
+// mutex_ guards the queue and the counters; the connection, the inserter
+// and the descriptor file belong to the writer thread.
 #pragma once
 
 #include <condition_variable>
@@ -24,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "storage/descriptor_file.h"
 #include "storage/frame_inserter.h"
 #include "storage/frame_validation.h"
 #include "storage/sqlite_handle.h"
@@ -40,7 +44,8 @@ struct FrameWriterOptions {
 
 class FrameWriter {
  public:
-  FrameWriter(Connection connection, FrameInserter inserter, const FrameWriterOptions& options);
+  FrameWriter(Connection connection, FrameInserter inserter, DescriptorFile descriptors,
+              const FrameWriterOptions& options);
   // Commits what is queued, then stops the thread; the connection closes
   // last (its close checkpoints and removes the -wal).
   ~FrameWriter();
@@ -64,13 +69,17 @@ class FrameWriter {
   void Run();
   std::vector<Pending> TakeGroup();  // empty once stopping with nothing queued
   void CommitGroup(std::vector<Pending>& group);
-  Result<std::vector<LoopRecord>> WriteInSavepoint(const Pending& pending);
+  Result<std::vector<LoopRecord>> WriteInSavepoint(const Pending& pending);  // rewinds the descriptors on failure
+  Result<std::vector<LoopRecord>> InsertInSavepoint(const Pending& pending);
+  Status CommitDescriptors();
   void TruncateWalIfLarge();
 
   const FrameWriterOptions options_;
   const std::string wal_path_;
   Connection connection_;   // writer thread only
   FrameInserter inserter_;  // writer thread only
+  DescriptorFile descriptors_;           // writer thread only
+  std::int64_t committed_descriptor_end_;  // writer thread only: the end the last commit recorded
 
   std::mutex mutex_;
   std::condition_variable work_;      // the writer waits for frames or stopping_

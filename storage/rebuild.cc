@@ -1,15 +1,17 @@
 // RebuildIndex: the stored decisions replayed into an empty place
-// database. One thread reads and decodes them (ForEachDecision) and moves
-// their descriptors into the database's memory (PrepareRestore) while the
-// caller's thread restores them: SQLite's read and the first touch of fresh
-// memory, most of a rebuild's time on a VM, overlap Restore's range-tree
-// inserts.
+// database. The descriptors stay in the descriptor file's mapping, which the
+// database adopts (no copy into fresh memory, the most of a rebuild's time
+// on a VM before); one thread reads the rows (ForEachDecision) and copies
+// what is not in the file (rows of schema version 1) into the database's
+// memory (PrepareRestore) while the caller's thread restores them.
 #include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -18,18 +20,23 @@
 namespace placerec {
 namespace {
 
-// Decisions read but not yet restored; bounds the memory between the two threads.
-constexpr std::size_t kDecisionsInFlight = 64;
+// Decisions are handed over in batches: one lock and one wake-up per
+// batch, not per decision (the hand-off was 8% of a rebuild's profile).
+constexpr std::size_t kBatchDecisions = 32;
+// Batches read but not yet restored; bounds the memory between the two threads.
+constexpr std::size_t kBatchesInFlight = 4;
+
+using Batch = std::vector<Decision>;
 
 // A bounded hand-off from the reading thread to the restoring one.
 // Thread-safe: mutex_ guards queue_ and closed_.
 class DecisionQueue {
  public:
   // Blocks while full.
-  void Push(Decision&& decision) {
+  void Push(Batch&& batch) {
     std::unique_lock lock(mutex_);
-    not_full_.wait(lock, [&] { return queue_.size() < kDecisionsInFlight; });
-    queue_.push_back(std::move(decision));
+    not_full_.wait(lock, [&] { return queue_.size() < kBatchesInFlight; });
+    queue_.push_back(std::move(batch));
     not_empty_.notify_one();
   }
   // No more pushes.
@@ -38,22 +45,22 @@ class DecisionQueue {
     closed_ = true;
     not_empty_.notify_one();
   }
-  // The next decision; nullopt once closed and drained.
-  std::optional<Decision> Pop() {
+  // The next batch; nullopt once closed and drained.
+  std::optional<Batch> Pop() {
     std::unique_lock lock(mutex_);
     not_empty_.wait(lock, [&] { return closed_ || !queue_.empty(); });
     if (queue_.empty()) return std::nullopt;
-    Decision decision = std::move(queue_.front());
+    Batch batch = std::move(queue_.front());
     queue_.pop_front();
     not_full_.notify_one();
-    return decision;
+    return batch;
   }
 
  private:
   std::mutex mutex_;
   std::condition_variable not_full_;
   std::condition_variable not_empty_;
-  std::deque<Decision> queue_;  // guarded by mutex_
+  std::deque<Batch> queue_;     // guarded by mutex_
   bool closed_ = false;         // guarded by mutex_
 };
 
@@ -75,17 +82,24 @@ Result<RebuildReport> RebuildIndex(Store& store, PlaceDatabase& database) {
   DecisionQueue queue;
   Status read;
   std::thread reader([&] {
-    read = store.ForEachDecision([&](Decision&& decision) {
-      database.PrepareRestore(decision);
-      queue.Push(std::move(decision));
-      return Status::Ok();
-    });
+    Batch batch;
+    read = store.ForEachDecision(
+        [&](Decision&& decision) {
+          database.PrepareRestore(decision);
+          batch.push_back(std::move(decision));
+          if (batch.size() == kBatchDecisions) queue.Push(std::exchange(batch, {}));
+          return Status::Ok();
+        },
+        [&](ExternalDescriptorMemory mapped) { database.AdoptDescriptorMemory(std::move(mapped)); });
+    if (!batch.empty()) queue.Push(std::move(batch));
     queue.Close();
   });
   RebuildReport report;
-  while (std::optional<Decision> decision = queue.Pop()) {
-    Tally(*decision, report);
-    database.Restore(std::move(*decision));
+  while (std::optional<Batch> batch = queue.Pop()) {
+    for (Decision& decision : *batch) {
+      Tally(decision, report);
+      database.Restore(std::move(decision));
+    }
   }
   reader.join();
   if (!read.ok()) return read;  // the database holds what came before the error: discard it

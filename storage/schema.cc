@@ -94,6 +94,26 @@ const Migration kVersion1{
         "PRAGMA user_version = 1",
     }};
 
+// Version 2: the descriptors move to the descriptor file beside the
+// database (descriptor_file.h), which a rebuild maps instead of copying.
+// object_features.descriptor_offset is where an object's rows start in it;
+// NULL for a row written at version 1, whose descriptors stay in its blob
+// (read as before; nothing is moved). descriptor_file names the file (its
+// id) and the end of what is committed.
+const Migration kVersion2{
+    2,
+    "descriptor_file, object_features.descriptor_offset (descriptors in <database>-descriptors)",
+    {
+        "ALTER TABLE object_features ADD COLUMN descriptor_offset INTEGER "
+        "CHECK (descriptor_offset IS NULL OR (descriptor_offset > 0 AND length(descriptors) = 0))",
+        R"sql(CREATE TABLE descriptor_file (
+  id         INTEGER PRIMARY KEY CHECK (id = 1),
+  file_id    INTEGER NOT NULL CHECK (file_id > 0),
+  end_offset INTEGER NOT NULL CHECK (end_offset > 0)
+) STRICT)sql",
+        "PRAGMA user_version = 2",
+    }};
+
 constexpr char kSqliteMagic[] = "SQLite format 3";  // and its NUL: the first 16 bytes of the file
 constexpr std::size_t kHeaderBytes = 100;
 
@@ -149,7 +169,7 @@ Status Refused(const Status& s, const std::string& path) {
 }  // namespace
 
 const std::vector<Migration>& Migrations() {
-  static const std::vector<Migration> migrations = {kVersion1};
+  static const std::vector<Migration> migrations = {kVersion1, kVersion2};
   return migrations;
 }
 

@@ -1,7 +1,8 @@
-// SqliteStore: the Store of store.h on one SQLite file. Opening checks the
-// file read-only first (schema.h), then opens the writer's connection,
-// switches to WAL, migrates and starts the writer; reads go through a pool
-// of read-only connections.
+// SqliteStore: the Store of store.h on one SQLite file and its descriptor
+// file. Opening checks the database read-only first (schema.h), then opens
+// the writer's connection, switches to WAL, migrates, opens (or creates) the
+// descriptor file the database names and starts the writer; reads go
+// through a pool of read-only connections.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -9,6 +10,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "storage/descriptor_file.h"
 #include "storage/frame_inserter.h"
 #include "storage/frame_validation.h"
 #include "storage/frame_writer.h"
@@ -42,9 +44,11 @@ class SqliteStore final : public Store {
     return writer_->Write(std::move(frame), std::move(*landmarks));
   }
 
-  Status ForEachDecision(const std::function<Status(Decision&&)>& visit) override {
+  using Store::ForEachDecision;
+  Status ForEachDecision(const std::function<Status(Decision&&)>& visit,
+                         const std::function<void(ExternalDescriptorMemory)>& adopt) override {
     storage::ReadPool::Lease reader = readers_->Acquire();
-    return reader->decisions().ForEach(visit);
+    return reader->decisions().ForEach(visit, adopt);
   }
 
   Result<SceneDetails> GetScene(SceneId id) override {
@@ -70,6 +74,7 @@ class SqliteStore final : public Store {
     if (!counts.ok()) return counts;
     counts->file_bytes = FileBytes(path_);
     counts->wal_bytes = FileBytes(path_ + "-wal");
+    counts->descriptor_file_bytes = FileBytes(storage::DescriptorFilePath(path_));
     return counts;
   }
 
@@ -107,6 +112,31 @@ Status ConfigureWriter(Connection& connection, const SqliteStoreOptions& options
   return storage::SqliteStatus(connection.get(), rc, "wal_autocheckpoint");
 }
 
+// The descriptor file the database names, or, when it names none yet (a
+// new database, or one migrated from version 1), a new one, named in the
+// database only once the file is durable.
+Result<storage::DescriptorFile> OpenDescriptorFile(Connection& connection) {
+  const std::string path = storage::DescriptorFilePath(connection.path());
+  Result<std::int64_t> named = connection.QueryInt("SELECT count(*) FROM descriptor_file");
+  if (!named.ok()) return named.status();
+  if (*named == 1) {
+    Result<std::int64_t> file_id = connection.QueryInt("SELECT file_id FROM descriptor_file");
+    Result<std::int64_t> end = connection.QueryInt("SELECT end_offset FROM descriptor_file");
+    for (const Result<std::int64_t>* r : {&file_id, &end}) {
+      if (!r->ok()) return r->status();
+    }
+    return storage::DescriptorFile::Open(path, storage::DescriptorFileState{*file_id, *end});
+  }
+  Result<storage::DescriptorFile> file = storage::DescriptorFile::Create(path);
+  if (!file.ok()) return file.status();
+  Result<storage::Statement> insert = storage::Statement::Prepare(
+      connection, "INSERT INTO descriptor_file(id, file_id, end_offset) VALUES (1, ?1, ?2)");
+  if (!insert.ok()) return insert.status();
+  storage::StatementUse use(*insert);
+  if (Status s = use.Bind(1, file->file_id()).Bind(2, file->end()).Run(); !s.ok()) return s;
+  return file;
+}
+
 }  // namespace
 
 Status SqliteStoreOptions::Validate() const {
@@ -130,11 +160,17 @@ Result<std::unique_ptr<Store>> OpenSqliteStore(const SqliteStoreOptions& options
       path, options.full_integrity_check ? storage::IntegrityCheck::kFull : storage::IntegrityCheck::kQuick, newest,
       options.busy_timeout_ms);
   if (!file.ok()) return file.status();
+  if (!file->exists) {
+    // Another database's descriptors where this one's would go: refused before anything is created.
+    if (Status s = storage::DescriptorFile::CheckReplaceable(storage::DescriptorFilePath(path)); !s.ok()) return s;
+  }
 
   Result<Connection> connection = Connection::Open(path, storage::OpenMode::kReadWriteCreate, options.busy_timeout_ms);
   if (!connection.ok()) return connection.status();
   if (Status s = ConfigureWriter(*connection, options, !file->exists); !s.ok()) return s;
   if (Status s = storage::Migrate(*connection, storage::Migrations()); !s.ok()) return s;
+  Result<storage::DescriptorFile> descriptors = OpenDescriptorFile(*connection);
+  if (!descriptors.ok()) return descriptors.status();
   Result<storage::FrameInserter> inserter = storage::FrameInserter::Prepare(*connection);
   if (!inserter.ok()) return inserter.status();
   Result<std::unique_ptr<storage::ReadPool>> readers =
@@ -143,7 +179,8 @@ Result<std::unique_ptr<Store>> OpenSqliteStore(const SqliteStoreOptions& options
 
   const storage::FrameWriterOptions writer_options{options.max_frames_per_transaction, options.max_queued_frames,
                                                    options.wal_truncate_bytes, options.busy_timeout_ms};
-  auto writer = std::make_unique<storage::FrameWriter>(std::move(*connection), std::move(*inserter), writer_options);
+  auto writer = std::make_unique<storage::FrameWriter>(std::move(*connection), std::move(*inserter),
+                                                       std::move(*descriptors), writer_options);
   spdlog::info("storage: opened {} ({}, schema version {}, synchronous {})", path,
                file->exists ? "existing" : "new", newest, options.sync == SyncMode::kFull ? "FULL" : "NORMAL");
   return std::unique_ptr<Store>(std::make_unique<SqliteStore>(path, std::move(writer), std::move(*readers)));

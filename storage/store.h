@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "core/descriptor_arena.h"
 #include "core/place_database.h"
 #include "core/place_types.h"
 #include "core/status.h"
@@ -102,8 +103,9 @@ struct StoreCounts {
   std::int64_t index_objects = 0;
   std::int64_t descriptors = 0;
   std::int64_t loops = 0;
-  std::int64_t file_bytes = 0;  // main database file
-  std::int64_t wal_bytes = 0;   // the -wal file
+  std::int64_t file_bytes = 0;             // main database file
+  std::int64_t wal_bytes = 0;              // the -wal file
+  std::int64_t descriptor_file_bytes = 0;  // the -descriptors file (descriptor_file.h)
 };
 
 class Store {
@@ -119,8 +121,15 @@ class Store {
   // Calls visit with every stored decision in increasing scene id, as
   // PlaceDatabase::Restore takes them (scene with descriptors and keypoints,
   // index_object, promoted, landmark_of, loops). Stops at the first error of
-  // visit or of the read.
-  virtual Status ForEachDecision(const std::function<Status(Decision&&)>& visit) = 0;
+  // visit or of the read. The descriptors are the decisions' own copies.
+  Status ForEachDecision(const std::function<Status(Decision&&)>& visit) { return ForEachDecision(visit, nullptr); }
+
+  // The same, with the descriptors of the descriptor file left where they
+  // are (a rebuild): read-only views into a mapping of it, which `adopt`
+  // gets once, before the first decision, and must keep as long as a view
+  // is used (PlaceDatabase::AdoptDescriptorMemory). Without `adopt`, copies.
+  virtual Status ForEachDecision(const std::function<Status(Decision&&)>& visit,
+                                 const std::function<void(ExternalDescriptorMemory)>& adopt) = 0;
 
   // A scene's metadata, objects and thumbnail; NOT_FOUND when absent.
   virtual Result<SceneDetails> GetScene(SceneId id) = 0;

@@ -27,15 +27,16 @@
 // Rebuild: one file is filled (synchronous NORMAL, up to 256 frames a
 // transaction, --fill-threads writers) through each size in turn; at each
 // size the store is closed and reopened (quick_check timed), then read
-// twice: once by ForEachDecision alone (SQLite read and decoding into
-// descriptor matrices, freed as it goes), once by RebuildIndex into an
-// empty place database. Restore's share is their difference; it includes
-// touching fresh memory for the index, whose floor on this machine is
-// measured beside it (the index's size copied once into a fresh
-// DescriptorArena, after the rebuilt index is freed).
-// The file lives under --dir (a new temporary folder by default) and is
-// deleted at the end unless --keep. The page cache is warm (the file was
-// just written).
+// twice: once by ForEachDecision alone (the SQLite rows read and decoded,
+// the descriptors left in the descriptor file's mapping, as a rebuild reads
+// them; freed as it goes), once by RebuildIndex into an empty place
+// database. Restore's share is their difference. Beside it, what copying
+// the index's size into fresh memory once costs on this machine (into a
+// fresh DescriptorArena, after the rebuilt index is freed): what a rebuild
+// that copied its descriptors could not go below.
+// The files (the database and its -descriptors) live under --dir (a new
+// temporary folder by default) and are deleted at the end unless --keep.
+// The page cache is warm (the files were just written).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -86,6 +87,13 @@ struct BenchArgs {
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 double Mb(double bytes) { return bytes / 1e6; }
+
+// A store's files: the database and its descriptor file (the -wal is gone once it closes).
+void RemoveStore(const fs::path& path) {
+  std::error_code ignored;
+  fs::remove(path, ignored);
+  fs::remove(path.string() + "-descriptors", ignored);
+}
 
 double Percentile(std::vector<double> values, double q) {
   if (values.empty()) return std::nan("");
@@ -229,7 +237,7 @@ struct BurstRow {
 BurstRow Burst(const SceneMaker& maker, const fs::path& dir, SyncMode sync, int threads, int frames_per_thread,
                bool all_founders) {
   const fs::path path = dir / "burst.db";
-  fs::remove(path);
+  RemoveStore(path);
   SqliteStoreOptions options;
   options.path = path.string();
   options.sync = sync;
@@ -239,6 +247,7 @@ BurstRow Burst(const SceneMaker& maker, const fs::path& dir, SyncMode sync, int 
   Result<std::unique_ptr<Store>> store = OpenSqliteStore(options);
   if (!store.ok()) {
     std::fprintf(stderr, "burst: %s\n", store.status().ToString().c_str());
+    row.failed = 1;
     return row;
   }
   // Earlier scenes for the loops to point at, written before the clock starts.
@@ -260,7 +269,7 @@ BurstRow Burst(const SceneMaker& maker, const fs::path& dir, SyncMode sync, int 
   row.frames_per_s = static_cast<double>(row.frames) / seconds;
   row.failed = s.failed;
   store->reset();
-  fs::remove(path);
+  RemoveStore(path);
   return row;
 }
 
@@ -287,7 +296,7 @@ double FirstTouchSeconds(std::size_t bytes) {
 Result<RebuildRow> MeasureRebuild(const SqliteStoreOptions& options, int scenes) {
   RebuildRow row;
   row.scenes = scenes;
-  row.file_bytes = FileBytes(options.path);
+  row.file_bytes = FileBytes(options.path) + FileBytes(options.path + "-descriptors");
   auto start = Clock::now();
   Result<std::unique_ptr<Store>> store = OpenSqliteStore(options);
   if (!store.ok()) return store.status();
@@ -301,10 +310,12 @@ Result<RebuildRow> MeasureRebuild(const SqliteStoreOptions& options, int scenes)
 
   start = Clock::now();
   std::int64_t read = 0;
-  Status s = (*store)->ForEachDecision([&](Decision&& d) {
-    read += static_cast<std::int64_t>(d.scene.objects.size());
-    return Status::Ok();
-  });
+  Status s = (*store)->ForEachDecision(
+      [&](Decision&& d) {
+        read += static_cast<std::int64_t>(d.scene.objects.size());
+        return Status::Ok();
+      },
+      [](ExternalDescriptorMemory) {});  // as the rebuild reads: descriptors left in the mapping
   if (!s.ok()) return s;
   row.read_s = Seconds(start, Clock::now());
 
@@ -376,7 +387,7 @@ int Run(const BenchArgs& args) {
   fill.path = (dir / "rebuild.db").string();
   fill.sync = SyncMode::kNormal;
   fill.max_frames_per_transaction = 256;
-  fs::remove(fill.path);
+  RemoveStore(fill.path);
   int filled = 0;
   double fill_s = 0;
   for (int size : sizes) {
@@ -418,7 +429,7 @@ int Run(const BenchArgs& args) {
                 b.p99_ms, b.mean_group, b.max_group, b.frames_per_s, b.failed > 0 ? "  (failures!)" : "");
   }
   std::printf("\nrebuild (warm page cache): open = OpenSqliteStore with quick_check; read = ForEachDecision alone "
-              "(SQLite + decode); rebuild = RebuildIndex; restore = rebuild - read\n");
+              "(SQLite rows, descriptors mapped); rebuild = RebuildIndex; restore = rebuild - read\n");
   std::printf("%8s | %9s %9s | %7s %7s %7s %7s | %9s %10s | %9s %6s\n", "scenes", "file-MB", "B/scene", "open-s",
               "read-s", "rebld-s", "restr-s", "index-GB", "touch-s", "counts-ms", "fill-s");
   for (const RebuildRow& r : rebuilds) {
@@ -427,8 +438,8 @@ int Run(const BenchArgs& args) {
                 r.read_s, r.rebuild_s, r.rebuild_s - r.read_s, static_cast<double>(r.memory_bytes) / 1e9,
                 r.first_touch_s, r.counts_ms, r.fill_s);
   }
-  std::printf("  index-GB = PlaceDatabase::stats().memory_bytes; touch-s = copying that many bytes into a fresh DescriptorArena "
-              "once (this machine's floor for any rebuild of that size)\n");
+  std::printf("  file-MB = the database and its -descriptors file; index-GB = PlaceDatabase::stats().memory_bytes; "
+              "touch-s = copying that many bytes into a fresh DescriptorArena once (the floor of a rebuild that copies)\n");
   std::printf("\nwall time %.1f s\n", Seconds(start, Clock::now()));
 
   if (!args.csv.empty()) {
@@ -451,8 +462,8 @@ int Run(const BenchArgs& args) {
     }
   }
   if (!args.keep) {
+    RemoveStore(fill.path);
     std::error_code ignored;
-    fs::remove(fill.path, ignored);
     if (made_dir) fs::remove_all(dir, ignored);
   } else {
     std::printf("kept %s\n", fill.path.c_str());

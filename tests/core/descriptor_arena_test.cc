@@ -3,6 +3,7 @@
 #include "core/descriptor_arena.h"
 
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <thread>
 #include <vector>
@@ -84,6 +85,24 @@ TEST(DescriptorArena, HoldsItsCopiesOnly) {
   EXPECT_TRUE(arena.Holds(big.rowRange(9000, 9001)));
   EXPECT_FALSE(arena.Holds(heap));
   EXPECT_FALSE(arena.Holds(cv::Mat()));
+}
+
+TEST(DescriptorArena, AdoptedMemoryIsHeldUncopiedAndKeptAliveWithTheArena) {
+  std::mt19937 rng(12);
+  const cv::Mat rows = RandomRows(100, rng);
+  auto owner = std::make_shared<cv::Mat>(rows.clone());
+  const cv::Mat outside = rows.clone();
+  {
+    DescriptorArena arena(DescriptorArenaOptions{kMiB, true});
+    arena.Adopt(ExternalDescriptorMemory{owner, owner->data, owner->total()});
+    EXPECT_EQ(owner.use_count(), 2);
+    EXPECT_TRUE(arena.Holds(owner->rowRange(40, 60)));
+    EXPECT_TRUE(arena.Holds(*owner));
+    EXPECT_FALSE(arena.Holds(outside));
+    EXPECT_EQ(arena.used_bytes(), 0u);  // nothing was copied
+    arena.Adopt(ExternalDescriptorMemory{});  // nothing to adopt: ignored
+  }
+  EXPECT_EQ(owner.use_count(), 1);  // released with the arena
 }
 
 TEST(DescriptorArena, TwoThreadsCopyingAtOnceGetSeparateIntactCopies) {

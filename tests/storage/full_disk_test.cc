@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -66,7 +67,8 @@ int FullDiskScenario(const std::string& path) {
   rlimit limit{};
   getrlimit(RLIMIT_FSIZE, &limit);
   const rlim_t hard = limit.rlim_max;
-  limit.rlim_cur = static_cast<rlim_t>(std::max(FileSize(path), FileSize(path + "-wal")) + (256 << 10));
+  limit.rlim_cur = static_cast<rlim_t>(
+      std::max({FileSize(path), FileSize(path + "-wal"), FileSize(path + "-descriptors")}) + (256 << 10));
   if (setrlimit(RLIMIT_FSIZE, &limit) != 0) return fail(12, "setrlimit");
 
   int refused_id = 0;

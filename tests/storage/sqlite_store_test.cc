@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include "storage/descriptor_file.h"
 #include "storage/store.h"
 #include "tests/storage/store_test_support.h"
 
@@ -451,16 +452,23 @@ TEST_F(SqliteStoreTest, TheWalStaysBoundedUnderContinuousWrites) {
   options.wal_truncate_bytes = kTruncate;
   std::unique_ptr<Store> store = OpenStore(options);
   ASSERT_NE(store, nullptr);
-  // ~76 KB of descriptors a frame, 200 frames: 15 MB through the WAL
-  // (more with page overhead), which autocheckpoint alone (1000 pages,
-  // 32 MB) would let it grow to.
+  // A 64 KB thumbnail and 4 KB of keypoints a frame, 200 frames: 14 MB
+  // through the WAL (more with page overhead), which autocheckpoint alone
+  // (1000 pages, 32 MB) would let it grow to. The 56 KB of descriptors a
+  // frame go to the descriptor file, not through the WAL.
   constexpr int kFrames = 200;
+  constexpr std::size_t kThumbnailBytes = 64 << 10;
   std::int64_t largest_wal = 0;
   std::int64_t written_bytes = 0;
+  std::int64_t descriptor_bytes = 0;
   for (int id = 1; id <= kFrames; ++id) {
     Decision d = FoundingDecision(RandomScene(SceneId{id}, "r1", id * 1.0, 10, 55, rng_));
-    for (const StoredObject& o : d.scene.objects) written_bytes += static_cast<std::int64_t>(o.descriptors.total());
-    ASSERT_TRUE(store->WriteFrame(FrameRecord{std::move(d), 1.0, {}}).ok());
+    written_bytes += static_cast<std::int64_t>(kThumbnailBytes);
+    for (const StoredObject& o : d.scene.objects) {
+      written_bytes += static_cast<std::int64_t>(o.keypoints.size() * sizeof(cv::Point2f));
+      descriptor_bytes += static_cast<std::int64_t>(o.descriptors.total());
+    }
+    ASSERT_TRUE(store->WriteFrame(FrameRecord{std::move(d), 1.0, FakeJpeg(kThumbnailBytes, 5)}).ok());
     Result<StoreCounts> counts = store->Counts();
     ASSERT_TRUE(counts.ok());
     largest_wal = std::max(largest_wal, counts->wal_bytes);
@@ -472,6 +480,7 @@ TEST_F(SqliteStoreTest, TheWalStaysBoundedUnderContinuousWrites) {
   Result<StoreCounts> counts = store->Counts();
   ASSERT_TRUE(counts.ok());
   EXPECT_GT(counts->file_bytes, written_bytes);  // checkpointed into the main file
+  EXPECT_EQ(counts->descriptor_file_bytes, storage::kDescriptorFileHeaderBytes + descriptor_bytes);
 }
 
 TEST(SqliteStoreOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
