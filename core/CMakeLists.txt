@@ -22,6 +22,7 @@ add_library(placerec_core
   landmark_index.cc
   place_database.cc
   thumbnail.cc
+  opencv_threads.cc
   sift_database.cc
 )
 target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})

@@ -29,6 +29,9 @@ export PLACEREC_DATA="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}"
+# Under TSan, OpenCV's loops run on the calling thread (core/opencv_threads.h):
+# TBB's worker threads are uninstrumented, so their joins would read as races.
+if [ "$mode" = thread ]; then export PLACEREC_OPENCV_THREADS=0; fi
 
 case "$mode" in
   address) sanitizer=address; build_dir=build-asan; targets='^(placerec_unit_tests|fuzz_replay_.*)$' ;;

@@ -11,9 +11,11 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <opencv2/core.hpp>
 #include <spdlog/cfg/env.h>
 #include <spdlog/spdlog.h>
 
+#include "core/opencv_threads.h"
 #include "server/auth.h"
 #include "server/credentials.h"
 #include "server/server_options.h"
@@ -177,5 +179,13 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   SetUpLogging(*options);
+  const placerec::Result<std::optional<int>> opencv_threads = placerec::ApplyOpenCvThreadsFromEnvironment();
+  if (!opencv_threads.ok()) {
+    spdlog::critical("{}", opencv_threads.status().ToString());
+    return kExitUsage;
+  }
+  if (opencv_threads->has_value()) {
+    spdlog::info("OpenCV threads set by PLACEREC_OPENCV_THREADS: {}", cv::getNumThreads());
+  }
   return Serve(*options);
 }

@@ -1,12 +1,30 @@
 #include "tests/test_data.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
+#include "core/opencv_threads.h"
+
 namespace placerec::testing {
+namespace {
+
+// Test processes honour PLACEREC_OPENCV_THREADS as the server does
+// (core/opencv_threads.h), before any test runs a pipeline; a bad value
+// stops the process, as it stops the server.
+const bool kOpenCvThreadsApplied = [] {
+  const Result<std::optional<int>> applied = ApplyOpenCvThreadsFromEnvironment();
+  if (!applied.ok()) {
+    std::fprintf(stderr, "%s\n", applied.status().ToString().c_str());
+    std::exit(2);
+  }
+  return applied->has_value();
+}();
+
+}  // namespace
 
 std::optional<std::string> DataRoot() {
   for (const char* var : {"PLACEREC_DATA", "PLACEREC_DATA_DEFAULT"}) {
