@@ -6,11 +6,17 @@
 #            (target placerec_unit_tests and fuzz_replay_*); what CI runs
 #   all:     the same build with every test binary and what they start,
 #            the whole default suite (ctest -LE 'soak|scale'); by hand
-#   thread:  TSan into build-tsan/: the tests that run threads, i.e. the
-#            server and storage tests (ctest -L 'server|storage', whose
-#            placerec-server children run instrumented too) and the place
-#            database's (-R '^PlaceDatabase'); tests/tsan.supp suppresses
-#            reports from inside Debian's uninstrumented libraries
+#   thread:  TSan into build-tsan/: the tests whose threads are all ours,
+#            in one instrumented process: the storage tests (writer thread,
+#            group commit, readers; -L storage), the place database's and
+#            the frame processor's (workers, deciders, lanes, store and
+#            index together; -R). Not the tests through gRPC: Debian's
+#            libgrpc is not instrumented, and its callback API hands calls,
+#            buffers and reactors between its threads through abseil
+#            primitives TSan cannot see, so every call reads as races
+#            inside grpcpp's headers (README "Sanitizers").
+#            tests/tsan.supp suppresses reports from inside Debian's
+#            uninstrumented libraries
 # Any sanitizer report fails the run (halt_on_error). Prints the build and
 # test times.
 #
@@ -28,7 +34,11 @@ export PLACEREC_DATA="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
 # Exported before the build too: test discovery runs the test binaries.
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
-export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$(pwd)/tests/tsan.supp}"
+# ignore_noninstrumented_modules: memcpy or operator new called from inside an
+# uninstrumented Debian library (libgrpc's own buffers) is not reported;
+# every access of our instrumented code still is, and locks taken anywhere
+# still order accesses.
+export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1:suppressions=$(pwd)/tests/tsan.supp}"
 # Under TSan, OpenCV's loops run on the calling thread (core/opencv_threads.h):
 # TBB's worker threads are uninstrumented, so their joins would read as races.
 if [ "$mode" = thread ]; then export PLACEREC_OPENCV_THREADS=0; fi
@@ -36,7 +46,7 @@ if [ "$mode" = thread ]; then export PLACEREC_OPENCV_THREADS=0; fi
 case "$mode" in
   address) sanitizer=address; build_dir=build-asan; targets='^(placerec_unit_tests|fuzz_replay_.*)$' ;;
   all) sanitizer=address; build_dir=build-asan; targets='(_test|^fuzz_replay_.*)$' ;;
-  thread) sanitizer=thread; build_dir=build-tsan; targets='_test$' ;;
+  thread) sanitizer=thread; build_dir=build-tsan; targets='^(storage_test|place_database_test|frame_processor_test|placerec-store-crash-child)$' ;;
 esac
 
 start=$(date +%s)
@@ -50,8 +60,8 @@ case "$mode" in
   address) run_ctest -L 'unit|fuzz' ;;
   all) run_ctest -LE 'soak|scale' ;;
   thread)
-    run_ctest -L 'server|storage'
-    run_ctest -R '^PlaceDatabase'
+    run_ctest -L storage
+    run_ctest -R '^(PlaceDatabase(Options)?Test|FrameProcessorTest)\.'
     ;;
 esac
 echo "sanitize: $mode: built in $(( built - start )) s, tests passed in $(( $(date +%s) - built )) s"

@@ -24,3 +24,6 @@ add_dependencies(kill_test placerec-server)
 placerec_add_test(observability_test SOURCES observability_test.cc LABEL server
   LIBS placerec_server_test_support placerec_health_proto)
 add_dependencies(observability_test placerec-server)
+# The frame path without gRPC, in one process (what TSan checks of the server's threads).
+placerec_add_test(frame_processor_test SOURCES frame_processor_test.cc LABEL server
+  LIBS placerec_server_lib placerec_storage_test_support)
