@@ -2,7 +2,10 @@
 // descriptors: index objects (re-observation), landmarks (found or joined),
 // step 5 (object counts, matched fraction, time gap, other robots), the
 // read-only query and the rebuild from stored decisions.
+#include <algorithm>
+#include <atomic>
 #include <optional>
+#include <string>
 #include <random>
 #include <thread>
 #include <vector>
@@ -166,6 +169,62 @@ TEST_F(PlaceDatabaseTest, QueryRanksWithoutWriting) {
   EXPECT_EQ(after.scenes, before.scenes);
   EXPECT_EQ(after.landmarks, before.landmarks);
   EXPECT_EQ(db.Query(View(place_b_, 1, 8), 0).status().code(), StatusCode::kInvalidArgument);
+}
+
+// The reader-writer lock: three robots decide and apply their own frames
+// on their own threads while another thread queries and reads the stats;
+// every frame lands, in its robot's order, and queries never fail (TSan
+// runs this: scripts/sanitize.sh thread).
+RobotId NumberedRobot(int r) {
+  std::string name("r");
+  name += std::to_string(r);  // appended, not "r" + ...: GCC 12 warns (-Wrestrict) on that form
+  return RobotId{name};
+}
+
+TEST_F(PlaceDatabaseTest, ThreeRobotsAndAReaderAtOnceLeaveOneConsistentIndex) {
+  constexpr int kRobots = 3;
+  constexpr int kFrames = 6;
+  std::vector<std::vector<SceneDescription>> views(kRobots);
+  for (int r = 0; r < kRobots; ++r) {
+    for (int f = 0; f < kFrames; ++f) views[r].push_back(View(f % 2 == 0 ? place_a_ : place_b_, f % 3, 8));
+  }
+  const SceneDescription probe = View(place_a_, 1, 8);
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  std::atomic<int> robots_done{0};
+  std::vector<std::vector<SceneId>> scenes(kRobots);
+  std::vector<std::thread> robots;
+  for (int r = 0; r < kRobots; ++r) {
+    robots.emplace_back([&, r] {
+      for (int f = 0; f < kFrames; ++f) {
+        Result<Decision> d = db.Decide(views[r][f], NumberedRobot(r), 100.0 * f);
+        if (!d.ok()) break;
+        db.Apply(*d);
+        scenes[r].push_back(d->scene.id);
+      }
+      ++robots_done;
+    });
+  }
+  int queries = 0;
+  int failed_queries = 0;
+  while (robots_done.load() < kRobots) {
+    failed_queries += db.Query(probe, 3).ok() ? 0 : 1;
+    ++queries;
+    db.stats();
+  }
+  for (std::thread& t : robots) t.join();
+  EXPECT_GT(queries, 0);
+  EXPECT_EQ(failed_queries, 0);
+  EXPECT_EQ(db.stats().scenes, static_cast<std::size_t>(kRobots * kFrames));
+  for (int r = 0; r < kRobots; ++r) {
+    const RobotId robot = NumberedRobot(r);
+    ASSERT_EQ(scenes[r].size(), static_cast<std::size_t>(kFrames));
+    EXPECT_TRUE(std::is_sorted(scenes[r].begin(), scenes[r].end()));
+    EXPECT_EQ(db.LastCaptureTime(robot), 100.0 * (kFrames - 1));
+    for (int f = 0; f < kFrames; ++f) EXPECT_EQ(db.FindScene(robot, 100.0 * f), scenes[r][f]);
+  }
+  Result<std::vector<Loop>> ranked = db.Query(probe, 3);
+  ASSERT_TRUE(ranked.ok());
+  EXPECT_FALSE(ranked->empty());
 }
 
 // The same scenes, landmarks, descriptors and query answers in both.
