@@ -239,7 +239,7 @@ DecisionReader::~DecisionReader() = default;
 
 Result<DecisionReader> DecisionReader::Prepare(Connection& connection) {
   const char* const sql[] = {
-      "SELECT file_id, end_offset FROM descriptor_file WHERE id = 1",
+      "SELECT end_offset FROM descriptor_file WHERE id = 1",
       "SELECT id, name FROM robots",
       "SELECT id, robot_id, capture_time, width, height, sift_total, object_count FROM scenes ORDER BY id",
       "SELECT id, bbox_x, bbox_y, bbox_width, bbox_height, area, saliency, sift_count FROM objects ORDER BY id",
@@ -264,7 +264,7 @@ Result<std::int64_t> DecisionReader::CommittedDescriptorEnd() {
   StatementUse use(statements_->descriptor_file);
   Result<bool> row = use.Step();
   if (!row.ok()) return row.status();
-  return *row ? use.Int64(1) : kDescriptorFileHeaderBytes;
+  return *row ? use.Int64(0) : kDescriptorFileHeaderBytes;
 }
 
 Status DecisionReader::ForEach(const std::function<Status(Decision&&)>& visit,
