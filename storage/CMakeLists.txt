@@ -5,6 +5,7 @@ add_library(placerec_storage
   schema.cc
   blob_codec.cc
   descriptor_file.cc
+  no_room.cc
   frame_validation.cc
   frame_inserter.cc
   frame_writer.cc

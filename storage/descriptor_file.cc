@@ -17,6 +17,7 @@
 #include <spdlog/spdlog.h>
 
 #include "storage/blob_codec.h"
+#include "storage/no_room.h"
 
 namespace placerec::storage {
 namespace {
@@ -31,30 +32,12 @@ static_assert(sizeof kMagic <= kMagicBytes);
 
 using Header = std::array<unsigned char, kDescriptorFileHeaderBytes>;
 
-// Closes a descriptor on scope exit unless released.
-class ScopedFd {
- public:
-  explicit ScopedFd(int fd) : fd_(fd) {}
-  ~ScopedFd() {
-    if (fd_ >= 0) close(fd_);
-  }
-  ScopedFd(const ScopedFd&) = delete;
-  ScopedFd& operator=(const ScopedFd&) = delete;
-  int get() const { return fd_; }
-  int release() { return std::exchange(fd_, -1); }
-
- private:
-  int fd_;
-};
-
 std::string ErrnoText(int err) { return std::string(std::strerror(err)) + " (errno " + std::to_string(err) + ")"; }
 
 // A failed write or sync: "no room" is RESOURCE_EXHAUSTED, as SqliteStatus says it for the database.
 Status WriteError(const std::string& path, const char* what, int err) {
   const std::string context = "descriptor file " + path + ": " + what + ": " + ErrnoText(err);
-  if (err == EFBIG) return ResourceExhaustedError("the file size limit (RLIMIT_FSIZE) was reached: " + context);
-  if (err == ENOSPC) return ResourceExhaustedError("the disk is full: " + context);
-  if (err == EDQUOT) return ResourceExhaustedError("the disk quota is exhausted: " + context);
+  if (IsNoRoom(err)) return NoRoomError(err, context);
   return Status(StatusCode::kUnavailable, "I/O error: " + context);
 }
 
@@ -116,7 +99,7 @@ int WriteAll(int fd, const unsigned char* bytes, std::size_t size, std::int64_t 
 
 Status SyncFolderOf(const std::string& path) {
   const std::string folder = std::filesystem::path(path).parent_path().string();
-  ScopedFd dir(open(folder.empty() ? "." : folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  UniqueFd dir(open(folder.empty() ? "." : folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (dir.get() < 0 || fsync(dir.get()) != 0) return WriteError(path, "fsync of its folder", errno);
   return Status::Ok();
 }
@@ -139,34 +122,25 @@ Status LockExclusively(int fd, const std::string& path) {
 
 std::string DescriptorFilePath(const std::string& database_path) { return database_path + "-descriptors"; }
 
-DescriptorFile::DescriptorFile(std::string path, int fd, std::int64_t file_id, std::int64_t end)
-    : path_(std::move(path)), fd_(fd), file_id_(file_id), end_(end) {}
+UniqueFd::UniqueFd(UniqueFd&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
 
-DescriptorFile::DescriptorFile(DescriptorFile&& other) noexcept
-    : path_(std::move(other.path_)),
-      fd_(std::exchange(other.fd_, -1)),
-      file_id_(other.file_id_),
-      end_(other.end_),
-      unsynced_(other.unsynced_) {}
-
-DescriptorFile& DescriptorFile::operator=(DescriptorFile&& other) noexcept {
+UniqueFd& UniqueFd::operator=(UniqueFd&& other) noexcept {
   if (this != &other) {
     if (fd_ >= 0) close(fd_);
-    path_ = std::move(other.path_);
     fd_ = std::exchange(other.fd_, -1);
-    file_id_ = other.file_id_;
-    end_ = other.end_;
-    unsynced_ = other.unsynced_;
   }
   return *this;
 }
 
-DescriptorFile::~DescriptorFile() {
+UniqueFd::~UniqueFd() {
   if (fd_ >= 0) close(fd_);
 }
 
+DescriptorFile::DescriptorFile(std::string path, UniqueFd fd, std::int64_t file_id, std::int64_t end)
+    : path_(std::move(path)), fd_(std::move(fd)), file_id_(file_id), end_(end) {}
+
 Status DescriptorFile::CheckReplaceable(const std::string& path) {
-  ScopedFd fd(open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd fd(open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (fd.get() < 0) {
     if (errno == ENOENT) return Status::Ok();
     return Refused(StatusCode::kPermissionDenied, path, "cannot read it: " + ErrnoText(errno));
@@ -188,7 +162,7 @@ Status DescriptorFile::CheckReplaceable(const std::string& path) {
 Result<DescriptorFile> DescriptorFile::Create(const std::string& path) {
   if (Status s = CheckReplaceable(path); !s.ok()) return s;
   const std::string temporary = path + ".new";
-  ScopedFd fd(open(temporary.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  UniqueFd fd(open(temporary.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (fd.get() < 0) return WriteError(temporary, "create", errno);
   if (Status s = LockExclusively(fd.get(), path); !s.ok()) return s;
   const std::int64_t file_id = NewFileId();
@@ -208,11 +182,11 @@ Result<DescriptorFile> DescriptorFile::Create(const std::string& path) {
     return WriteError(path, "rename into place", err);
   }
   if (Status s = SyncFolderOf(path); !s.ok()) return s;
-  return DescriptorFile(path, fd.release(), file_id, kDescriptorFileHeaderBytes);
+  return DescriptorFile(path, std::move(fd), file_id, kDescriptorFileHeaderBytes);
 }
 
 Result<DescriptorFile> DescriptorFile::Open(const std::string& path, const DescriptorFileState& committed) {
-  ScopedFd fd(open(path.c_str(), O_RDWR | O_CLOEXEC));
+  UniqueFd fd(open(path.c_str(), O_RDWR | O_CLOEXEC));
   if (fd.get() < 0) {
     if (errno == ENOENT) {
       return Refused(StatusCode::kDataLoss, path,
@@ -244,14 +218,14 @@ Result<DescriptorFile> DescriptorFile::Open(const std::string& path, const Descr
     spdlog::info("storage: {}: cut {} bytes past the committed end (a write that never committed)", path,
                  st.st_size - committed.end);
   }
-  return DescriptorFile(path, fd.release(), file_id, committed.end);
+  return DescriptorFile(path, std::move(fd), file_id, committed.end);
 }
 
 Result<std::int64_t> DescriptorFile::Append(std::span<const std::uint8_t> rows) {
   if (rows.size() % kDescriptorBytes != 0) {
     return InternalError("descriptor rows of " + std::to_string(rows.size()) + " bytes, not a multiple of 128");
   }
-  if (const int err = WriteAll(fd_, rows.data(), rows.size(), end_); err != 0) {
+  if (const int err = WriteAll(fd_.get(), rows.data(), rows.size(), end_); err != 0) {
     return WriteError(path_, "append", err);
   }
   const std::int64_t at = end_;
@@ -262,7 +236,7 @@ Result<std::int64_t> DescriptorFile::Append(std::span<const std::uint8_t> rows) 
 
 Status DescriptorFile::Sync() {
   if (!unsynced_) return Status::Ok();
-  if (fdatasync(fd_) != 0) return WriteError(path_, "fdatasync", errno);
+  if (fdatasync(fd_.get()) != 0) return WriteError(path_, "fdatasync", errno);
   unsynced_ = false;
   return Status::Ok();
 }
@@ -270,14 +244,14 @@ Status DescriptorFile::Sync() {
 void DescriptorFile::Rewind(std::int64_t end) {
   end_ = end;
   // Also cuts what a failed append left past the end. Only space is at stake if it fails.
-  if (ftruncate(fd_, end) != 0) {
+  if (ftruncate(fd_.get(), end) != 0) {
     spdlog::warn("storage: {}: could not cut back to {} bytes: {}", path_, end, ErrnoText(errno));
   }
 }
 
 Result<ExternalDescriptorMemory> MapDescriptorFile(const std::string& path, std::int64_t end) {
   if (end <= kDescriptorFileHeaderBytes) return ExternalDescriptorMemory{};
-  ScopedFd fd(open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd fd(open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (fd.get() < 0) return Status(StatusCode::kDataLoss, "descriptor file " + path + ": " + ErrnoText(errno));
   struct stat st {};
   if (fstat(fd.get(), &st) != 0 || st.st_size < end) {

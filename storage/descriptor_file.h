@@ -52,6 +52,21 @@ struct DescriptorFileState {
 // The descriptor file's path for a database at `database_path`.
 std::string DescriptorFilePath(const std::string& database_path);
 
+// An open file descriptor, closed when the owner goes.
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  UniqueFd(UniqueFd&& other) noexcept;
+  UniqueFd& operator=(UniqueFd&& other) noexcept;
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+  ~UniqueFd();
+  int get() const { return fd_; }
+
+ private:
+  int fd_;  // -1 when none
+};
+
 class DescriptorFile {
  public:
   // A new file holding its header only, with a new random id, made durable
@@ -74,11 +89,8 @@ class DescriptorFile {
   // cut off or overwrite this one's appends.
   static Result<DescriptorFile> Open(const std::string& path, const DescriptorFileState& committed);
 
-  DescriptorFile(DescriptorFile&& other) noexcept;
-  DescriptorFile& operator=(DescriptorFile&& other) noexcept;
-  DescriptorFile(const DescriptorFile&) = delete;
-  DescriptorFile& operator=(const DescriptorFile&) = delete;
-  ~DescriptorFile();
+  DescriptorFile(DescriptorFile&&) noexcept = default;
+  DescriptorFile& operator=(DescriptorFile&&) noexcept = default;
 
   const std::string& path() const { return path_; }
   std::int64_t file_id() const { return file_id_; }
@@ -98,10 +110,10 @@ class DescriptorFile {
   void Rewind(std::int64_t end);
 
  private:
-  DescriptorFile(std::string path, int fd, std::int64_t file_id, std::int64_t end);
+  DescriptorFile(std::string path, UniqueFd fd, std::int64_t file_id, std::int64_t end);
 
   std::string path_;
-  int fd_ = -1;  // owned; closed by the destructor
+  UniqueFd fd_;
   std::int64_t file_id_ = 0;
   std::int64_t end_ = kDescriptorFileHeaderBytes;
   bool unsynced_ = false;  // appends since the last Sync

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <utility>
 
+#include "storage/no_room.h"
+
 namespace placerec::storage {
 namespace {
 
@@ -16,8 +18,6 @@ std::string Describe(sqlite3* db, int rc, std::string_view context) {
   message += ", code " + std::to_string(rc) + ")";
   return message;
 }
-
-bool IsNoRoom(int err) { return err == EFBIG || err == ENOSPC || err == EDQUOT; }
 
 int LastErrnoOf(sqlite3_file* file) {
   int err = 0;
@@ -45,10 +45,7 @@ int IoErrno(sqlite3* db) {
 // or the process's file size limit (write() fails with EFBIG, which SQLite
 // reports as SQLITE_IOERR_WRITE).
 Status NoRoom(sqlite3* db, int rc, int err, std::string_view context) {
-  std::string why = err == EFBIG    ? "the file size limit (RLIMIT_FSIZE) was reached"
-                    : err == EDQUOT ? "the disk quota is exhausted"
-                                    : "the disk is full";
-  return ResourceExhaustedError(why + ": " + Describe(db, rc, context));
+  return NoRoomError(err, Describe(db, rc, context));
 }
 
 }  // namespace
