@@ -27,6 +27,11 @@ add_executable(placerec
   placerec_main.cc
   segment_command.cc
   eval_command.cc
+  eval_inputs.cc
+  eval_detectors.cc
+  eval_ledger.cc
+  eval_report.cc
+  eval_fig6.cc
   fig6_plot.cc
   progress_bar.cc
   submit_command.cc

@@ -17,6 +17,7 @@ add_library(placerec_core
   descriptor_arena.cc
   descriptor_distance.cc
   object_matcher.cc
+  frame_matcher.cc
   min_hash.cc
   descriptor_codes.cc
   landmark_index.cc
@@ -24,6 +25,7 @@ add_library(placerec_core
   thumbnail.cc
   opencv_threads.cc
   sift_database.cc
+  sift_ransac_detector.cc
 )
 target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(placerec_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

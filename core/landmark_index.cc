@@ -69,7 +69,7 @@ void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
 // The landmarks of the window [lo, hi] worth verifying: most equal sketch
 // entries first, at least min_equal_entries, at most max_verified (every
 // one of the window when exhaustive).
-std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi) const {
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi, bool counted) const {
   std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
   long in_window = 0;
   tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
@@ -84,7 +84,7 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
       if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
     }
   });
-  window_objects_ += in_window;
+  if (counted) window_objects_ += in_window;
   if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
     std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
@@ -101,7 +101,7 @@ std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
   ++queries_;
   if (query.sift_count() == 0) return std::nullopt;
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
-  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
   std::optional<LandmarkMatch> best;
   for (const std::uint32_t slot : shortlist) {
@@ -113,6 +113,17 @@ std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
     }
   }
   return best;
+}
+
+LandmarkIndex::Probe LandmarkIndex::Explain(const StoredObject& query, const LandmarkId& id) const {
+  const auto it = slot_of_.find(id);
+  if (it == slot_of_.end() || query.sift_count() == 0) return Probe::kUnknown;
+  const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
+  const int n = landmarks_[it->second].object.sift_count();
+  if (n < lo || n > hi) return Probe::kOutsideWindow;
+  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/false);
+  return std::find(shortlist.begin(), shortlist.end(), it->second) == shortlist.end() ? Probe::kFiltered
+                                                                                       : Probe::kShortlisted;
 }
 
 const std::vector<SceneId>& LandmarkIndex::ScenesOf(const LandmarkId& id) const {

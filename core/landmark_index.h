@@ -84,6 +84,10 @@ class LandmarkIndex {
   std::optional<LandmarkMatch> FindBest(const StoredObject& query,
                                         const ObjectMatchOptions& matching) const;
 
+  // How a search by `query` treats landmark `id`, for explaining a miss.
+  enum class Probe { kUnknown, kOutsideWindow, kFiltered, kShortlisted };
+  Probe Explain(const StoredObject& query, const LandmarkId& id) const;
+
   // The scenes a landmark was seen in, ascending; empty for an unknown id.
   const std::vector<SceneId>& ScenesOf(const LandmarkId& id) const;
 
@@ -116,7 +120,8 @@ class LandmarkIndex {
   };
 
   Sketch SketchOf(const cv::Mat& descriptors) const;
-  std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi) const;
+  // `counted`: add to the probe counts (searches do, explanations do not).
+  std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi, bool counted) const;
 
   LandmarkIndexOptions options_;
   DescriptorCoder coder_;                                            // the descriptors' binary codes

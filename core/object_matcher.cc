@@ -7,20 +7,6 @@
 namespace placerec {
 namespace {
 
-// Lowe's ratio test [2] and the distance cut on one query row's two nearest
-// neighbours: the nearest distance when it passes. The distances are the
-// float square roots OpenCV's BFMatcher reports (sqrtf of the exact squared
-// sum), so every decision is the float matcher's bit for bit; that costs two
-// square roots per query row, not one per pair.
-std::optional<float> PassingDistance(const NearestTwo& n, const ObjectMatchOptions& options) {
-  if (n.second_squared == NearestTwo::kNone) return std::nullopt;
-  const float nearest = std::sqrt(static_cast<float>(n.nearest_squared));
-  const float second = std::sqrt(static_cast<float>(n.second_squared));
-  if (nearest >= options.ratio * second) return std::nullopt;
-  if (options.max_distance > 0.0 && nearest > options.max_distance) return std::nullopt;
-  return nearest;
-}
-
 // The ratio-test correspondences of every query row, in query row order.
 std::vector<cv::DMatch> Correspondences(const DescriptorRows& query, const DescriptorRows& train,
                                         const ObjectMatchOptions& options) {
@@ -31,7 +17,7 @@ std::vector<cv::DMatch> Correspondences(const DescriptorRows& query, const Descr
   FindNearestTwo(query, train, nearest, nearest_query);
   for (int q = 0; q < query.rows(); ++q) {
     const NearestTwo& n = nearest[static_cast<std::size_t>(q)];
-    const std::optional<float> distance = PassingDistance(n, options);
+    const std::optional<float> distance = RatioTestDistance(n, options);
     if (!distance) continue;
     if (options.mutual && nearest_query[static_cast<std::size_t>(n.nearest)] != q) continue;
     kept.emplace_back(q, n.nearest, *distance);
@@ -45,13 +31,54 @@ DescriptorRows RowsOf(const cv::Mat& descriptors) {
   return rows;
 }
 
-bool PassesThresholds(int correspondences, int rows_a, int rows_b, const ObjectMatchOptions& options) {
+}  // namespace
+
+// The distances are the float square roots OpenCV's BFMatcher reports
+// (sqrtf of the exact squared sum), so every decision is the float
+// matcher's bit for bit; that costs two square roots per query row, not one
+// per pair.
+std::optional<float> RatioTestDistance(const NearestTwo& n, const ObjectMatchOptions& options) {
+  if (n.second_squared == NearestTwo::kNone) return std::nullopt;
+  const float nearest = std::sqrt(static_cast<float>(n.nearest_squared));
+  const float second = std::sqrt(static_cast<float>(n.second_squared));
+  if (nearest >= options.ratio * second) return std::nullopt;
+  if (options.max_distance > 0.0 && nearest > options.max_distance) return std::nullopt;
+  return nearest;
+}
+
+bool PassesObjectThresholds(int correspondences, int rows_a, int rows_b, const ObjectMatchOptions& options) {
   const int smaller = std::min(rows_a, rows_b);
   return correspondences >= options.min_correspondences &&
          correspondences >= options.min_fraction * smaller;
 }
 
-}  // namespace
+std::vector<ObjectPair> ChoosePairsOneToOne(std::span<const int> count, std::span<const int> query_sizes,
+                                            std::span<const int> other_sizes, const ObjectMatchOptions& options) {
+  const std::size_t n_other = other_sizes.size();
+  std::vector<ObjectPair> ranked;
+  for (std::size_t ia = 0; ia < query_sizes.size(); ++ia) {
+    for (std::size_t ib = 0; ib < n_other; ++ib) {
+      const int n = count[ia * n_other + ib];
+      if (PassesObjectThresholds(n, query_sizes[ia], other_sizes[ib], options)) {
+        ranked.push_back(ObjectPair{static_cast<int>(ia), static_cast<int>(ib), n});
+      }
+    }
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const ObjectPair& x, const ObjectPair& y) { return x.correspondences > y.correspondences; });
+  std::vector<ObjectPair> chosen;
+  std::vector<bool> used_query(query_sizes.size(), false);
+  std::vector<bool> used_other(n_other, false);
+  for (const ObjectPair& p : ranked) {
+    const auto ia = static_cast<std::size_t>(p.query);
+    const auto ib = static_cast<std::size_t>(p.other);
+    if (used_query[ia] || used_other[ib]) continue;
+    used_query[ia] = true;
+    used_other[ib] = true;
+    chosen.push_back(p);
+  }
+  return chosen;
+}
 
 Status ObjectMatchOptions::Validate() const {
   if (ratio <= 0.0 || ratio > 1.0) return InvalidArgumentError("match ratio must be in (0, 1]");
@@ -71,7 +98,7 @@ std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& tr
 int ObjectCorrespondences(const StoredObject& a, const StoredObject& b,
                           const ObjectMatchOptions& options) {
   const int n = static_cast<int>(RatioTestMatches(a.descriptors, b.descriptors, options).size());
-  return PassesThresholds(n, a.descriptors.rows, b.descriptors.rows, options) ? n : 0;
+  return PassesObjectThresholds(n, a.descriptors.rows, b.descriptors.rows, options) ? n : 0;
 }
 
 StackedDescriptors::StackedDescriptors(std::span<const StoredObject> objects) {
@@ -107,31 +134,14 @@ SceneMatch SceneMatcher::Match(std::span<const StoredObject> other) const {
   std::vector<int> count(query_.size() * n_other, 0);
   for (const cv::DMatch& m : matches) ++count[pair_of(m)];
 
-  // The pairs that pass, in (query object, other object) order, then most
-  // correspondences first (stable: equal counts keep that order); chosen
-  // greedily one to one.
-  std::vector<ObjectPair> ranked;
-  for (std::size_t ia = 0; ia < query_.size(); ++ia) {
-    for (std::size_t ib = 0; ib < n_other; ++ib) {
-      const int n = count[ia * n_other + ib];
-      if (PassesThresholds(n, query_[ia].descriptors.rows, other[ib].descriptors.rows, options_)) {
-        ranked.push_back(ObjectPair{static_cast<int>(ia), static_cast<int>(ib), n});
-      }
-    }
-  }
-  std::stable_sort(ranked.begin(), ranked.end(),
-                   [](const ObjectPair& x, const ObjectPair& y) { return x.correspondences > y.correspondences; });
+  std::vector<int> query_sizes, other_sizes;
+  for (const StoredObject& o : query_) query_sizes.push_back(o.descriptors.rows);
+  for (const StoredObject& o : other) other_sizes.push_back(o.descriptors.rows);
+  result.pairs = ChoosePairsOneToOne(count, query_sizes, other_sizes, options_);
   std::vector<int> chosen_slot(count.size(), -1);  // pair -> its position in result.pairs
-  std::vector<bool> used_query(query_.size(), false);
-  std::vector<bool> used_other(n_other, false);
-  for (const ObjectPair& p : ranked) {
-    const auto ia = static_cast<std::size_t>(p.query);
-    const auto ib = static_cast<std::size_t>(p.other);
-    if (used_query[ia] || used_other[ib]) continue;
-    used_query[ia] = true;
-    used_other[ib] = true;
-    chosen_slot[ia * n_other + ib] = static_cast<int>(result.pairs.size());
-    result.pairs.push_back(p);
+  for (std::size_t i = 0; i < result.pairs.size(); ++i) {
+    const ObjectPair& p = result.pairs[i];
+    chosen_slot[static_cast<std::size_t>(p.query) * n_other + static_cast<std::size_t>(p.other)] = static_cast<int>(i);
   }
 
   // The chosen pairs' keypoints, pair by pair in result order and in query

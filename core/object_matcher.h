@@ -15,6 +15,7 @@
 // uses only its own locals, so one matcher may serve many threads.
 #pragma once
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -49,6 +50,21 @@ struct ObjectMatchOptions {
 
   Status Validate() const;
 };
+
+// Lowe's ratio test [2] and the distance cut on one query row's two nearest
+// neighbours: the nearest L2 distance when it passes.
+std::optional<float> RatioTestDistance(const NearestTwo& nearest, const ObjectMatchOptions& options);
+
+// Whether `correspondences` between objects of rows_a and rows_b
+// descriptors make a match (min_correspondences, min_fraction of the smaller).
+bool PassesObjectThresholds(int correspondences, int rows_a, int rows_b, const ObjectMatchOptions& options);
+
+// The object pairs whose correspondence counts pass the thresholds, chosen
+// greedily one to one, most correspondences first (equal counts: lower
+// query object, then lower other object). count[q * other_sizes.size() + o]
+// holds the correspondences of query object q with other object o.
+std::vector<ObjectPair> ChoosePairsOneToOne(std::span<const int> count, std::span<const int> query_sizes,
+                                            std::span<const int> other_sizes, const ObjectMatchOptions& options);
 
 // The ratio-test correspondences of `query` (rows) in `train`, as (query row,
 // train row) pairs with their L2 distance, in query row order. Both CV_8U

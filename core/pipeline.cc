@@ -62,8 +62,9 @@ std::vector<std::vector<cv::Point>> RegionContours(const cv::Mat& labels,
 
 // Salient objects with the keypoints and descriptors inside them: the only
 // SIFT descriptors a place database keeps (Section III.A).
-std::vector<SalientObject> ExtractSalientObjects(const SceneDescription& scene,
-                                                 const SuperpixelGraph& graph,
+// Fills scene.object_of_keypoint too: the query side of step 5 needs to
+// know which of the frame's keypoints lie in which salient object.
+std::vector<SalientObject> ExtractSalientObjects(SceneDescription& scene, const SuperpixelGraph& graph,
                                                  const SiftFeatures& features) {
   std::vector<int> object_of_region(scene.regions.size(), -1);
   std::vector<SalientObject> objects;
@@ -81,9 +82,11 @@ std::vector<SalientObject> ExtractSalientObjects(const SceneDescription& scene,
     object.keypoints.reserve(static_cast<std::size_t>(region.sift_count));
     object.descriptors.create(0, features.descriptors.cols, CV_32F);
   }
+  scene.object_of_keypoint.assign(features.keypoints.size(), -1);
   for (std::size_t k = 0; k < features.keypoints.size(); ++k) {
     const int region = scene.region_of[static_cast<std::size_t>(graph.keypoint_node[k])];
     const int o = object_of_region[static_cast<std::size_t>(region)];
+    scene.object_of_keypoint[k] = o;
     if (o < 0) continue;
     SalientObject& object = objects[static_cast<std::size_t>(o)];
     object.keypoints.push_back(features.keypoints[k]);
@@ -183,6 +186,8 @@ Result<SceneDescription> Pipeline::Describe(const cv::Mat& bgr) {
   for (const SalientObject& o : scene.salient_objects) {
     scene.sift_kept += static_cast<int>(o.keypoints.size());
   }
+  scene.keypoints = std::move(features->keypoints);
+  scene.descriptors = std::move(features->descriptors);
   t.saliency_ms = watch.Lap();
   t.total_ms = total.Lap();
   return scene;

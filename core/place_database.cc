@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <cstdlib>
 #include <set>
+#include <string>
 
 #include <opencv2/calib3d.hpp>
 
@@ -22,7 +24,40 @@ StoredObject ToStoredObject(const SalientObject& object) {
   return stored;
 }
 
+int StoredDescriptors(const StoredScene& m) {
+  int n = 0;
+  for (const StoredObject& o : m.objects) n += o.descriptors.rows;
+  return n;
+}
+
+// EXPERIMENT
+double LoopScore(int inliers, const StoredScene& m) {
+  static const char* mode = std::getenv("PLACEREC_EXP_SCORE");
+  if (mode != nullptr && std::string(mode) == "fraction") {
+    return static_cast<double>(inliers) / std::max(StoredDescriptors(m), 1);
+  }
+  return static_cast<double>(inliers) / (inliers + 100.0);
+}
+
 }  // namespace
+
+const char* TraceStageName(TraceStage stage) {
+  switch (stage) {
+    case TraceStage::kNoObjects: return "no salient object";
+    case TraceStage::kNotRefound: return "objects not re-found";
+    case TraceStage::kNotIndexed: return "not in the range tree";
+    case TraceStage::kOutsideWindow: return "outside the SIFT-count window";
+    case TraceStage::kSketchFiltered: return "dropped by the sketch filter";
+    case TraceStage::kOtherLandmark: return "another landmark matched better";
+    case TraceStage::kTimeGap: return "step 5: time gap";
+    case TraceStage::kCutByMaxCandidates: return "cut by max_candidates";
+    case TraceStage::kCountRatio: return "step 5: object count ratio";
+    case TraceStage::kMatchedFraction: return "step 5: matched fraction";
+    case TraceStage::kGeometry: return "geometric check";
+    case TraceStage::kReported: return "reported";
+  }
+  return "unknown";
+}
 
 Status PlaceDatabaseOptions::Validate() const {
   if (Status s = matching.Validate(); !s.ok()) return s;
@@ -159,7 +194,7 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   return votes;
 }
 
-int PlaceDatabase::GeometricInliers(const SceneMatch& match) const {
+int PlaceDatabase::GeometricInliers(const FrameMatch& match) const {
   const GeometricCheckOptions& g = options_.geometry;
   if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
   try {
@@ -178,22 +213,28 @@ int PlaceDatabase::GeometricInliers(const SceneMatch& match) const {
 
 // Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
 // O_c get matched with O_m and there is a big difference between t_c and
-// t_m, then detect a loop".
-std::optional<Loop> PlaceDatabase::CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c,
-                                                 const StoredScene& m) const {
+// t_m, then detect a loop". m's stored objects are matched with every
+// descriptor of the current frame (core/frame_matcher.h), so "matched" is
+// counted from m's side: the share of O_m re-found in c.
+std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c,
+                                                 const StoredScene& m, TraceStage& refused_at) const {
   const double nc = static_cast<double>(c.objects.size());
   const double nm = static_cast<double>(m.objects.size());
+  refused_at = TraceStage::kCountRatio;
   if (nc == 0 || nm == 0 || std::min(nc, nm) / std::max(nc, nm) < options_.min_object_count_ratio) {
     return std::nullopt;
   }
-  SceneMatch match = matcher_c.Match(m.objects);
-  const double matched = static_cast<double>(match.pairs.size()) / nc;
+  FrameMatch match = matcher_c.Match(m.objects);
+  const double matched = static_cast<double>(match.other_objects_refound) / nm;
+  refused_at = TraceStage::kMatchedFraction;
   if (matched < options_.min_matched_fraction) return std::nullopt;
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
     const int inliers = GeometricInliers(match);
+    refused_at = TraceStage::kGeometry;
     if (inliers < options_.geometry.min_inliers) return std::nullopt;
     loop.inliers = inliers;
+    loop.score = LoopScore(inliers, m);
   }
   return loop;
 }
@@ -202,13 +243,17 @@ bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) 
   return c.robot != m.robot || std::abs(c.capture_time - m.capture_time) >= options_.min_time_gap_s;
 }
 
-std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
-                                                   bool apply_time_gap, DecisionStats& stats) const {
+std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
+                                                   const std::map<SceneId, int>& votes, bool apply_time_gap,
+                                                   DecisionStats& stats, Outcomes* outcomes) const {
   std::vector<std::pair<int, SceneId>> ranked;
   for (const auto& [scene, n] : votes) {
     const auto it = scenes_.find(scene);
     if (it == scenes_.end()) continue;
-    if (apply_time_gap && !FarEnoughInTime(c, it->second.scene)) continue;
+    if (apply_time_gap && !FarEnoughInTime(c, it->second.scene)) {
+      if (outcomes != nullptr) (*outcomes)[scene] = TraceStage::kTimeGap;
+      continue;
+    }
     ranked.push_back({n, scene});
   }
   stats.candidates = static_cast<int>(votes.size());
@@ -218,22 +263,67 @@ std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const s
     return a.first > b.first || (a.first == b.first && a.second < b.second);
   });
   if (ranked.size() > static_cast<std::size_t>(options_.max_candidates)) {
+    if (outcomes != nullptr) {
+      for (std::size_t i = static_cast<std::size_t>(options_.max_candidates); i < ranked.size(); ++i) {
+        (*outcomes)[ranked[i].second] = TraceStage::kCutByMaxCandidates;
+      }
+    }
     ranked.resize(static_cast<std::size_t>(options_.max_candidates));
   }
   std::vector<Loop> loops;
-  const SceneMatcher matcher_c(c.objects, options_.matching);  // c's descriptors prepared once for every candidate
+  const FrameMatcher matcher_c(frame, options_.matching);  // c's descriptors prepared once for every candidate
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
-    if (std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene)) {
-      loops.push_back(std::move(*loop));
-    }
+    TraceStage refused_at = TraceStage::kReported;
+    std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene, refused_at);
+    if (outcomes != nullptr) (*outcomes)[scene] = loop ? TraceStage::kReported : refused_at;
+    if (loop) loops.push_back(std::move(*loop));
   }
   std::stable_sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.score > b.score; });
   return loops;
 }
 
+// Why m got no vote in step 4: the furthest any of c's probing objects got
+// with any landmark that m's objects belong to.
+TraceStage PlaceDatabase::WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const {
+  const auto it = scenes_.find(m);
+  if (c.objects.empty() || it == scenes_.end() || it->second.scene.objects.empty()) return TraceStage::kNoObjects;
+  const StoredScene& scene_m = it->second.scene;
+  if (MatchSceneObjects(c.objects, scene_m.objects, options_.matching).pairs.empty()) return TraceStage::kNotRefound;
+  std::set<LandmarkId> landmarks;
+  for (std::size_t i = 0; i < scene_m.objects.size(); ++i) {
+    const auto l = landmark_of_.find(ObjectKey{m, static_cast<int>(i)});
+    if (l != landmark_of_.end()) landmarks.insert(l->second);
+  }
+  TraceStage furthest = TraceStage::kNotIndexed;
+  for (std::size_t i = 0; i < c.objects.size(); ++i) {
+    if (!decision.index_object[i] && !options_.probe_with_all_objects) continue;
+    for (const LandmarkId& id : landmarks) {
+      const StoredObject* founder = FindObject(id);
+      if (founder == nullptr || ObjectCorrespondences(c.objects[i], *founder, options_.matching) == 0) continue;
+      const LandmarkIndex::Probe probe = landmarks_.Explain(c.objects[i], id);
+      const TraceStage stage = probe == LandmarkIndex::Probe::kShortlisted ? TraceStage::kOtherLandmark
+                               : probe == LandmarkIndex::Probe::kFiltered  ? TraceStage::kSketchFiltered
+                               : probe == LandmarkIndex::Probe::kOutsideWindow ? TraceStage::kOutsideWindow
+                                                                                : TraceStage::kNotIndexed;
+      furthest = std::max(furthest, stage);
+    }
+  }
+  return furthest;
+}
+
+// Every scene voted for has its outcome from CompareCandidates; the others
+// are explained by WhyNotVoted.
+void PlaceDatabase::FillTrace(const Decision& decision, const Outcomes& outcomes, DecisionTrace& trace) const {
+  trace.stages.clear();
+  for (const SceneId m : trace.targets) {
+    const auto o = outcomes.find(m);
+    trace.stages.push_back(o != outcomes.end() ? o->second : WhyNotVoted(decision.scene, decision, m));
+  }
+}
+
 Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const RobotId& robot,
-                                       double capture_time) {
+                                       double capture_time, DecisionTrace* trace) {
   if (robot.value.empty()) return InvalidArgumentError("robot id is empty");
   if (!std::isfinite(capture_time)) return InvalidArgumentError("capture time is not a finite number");
   Decision decision;
@@ -243,7 +333,10 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   std::vector<std::vector<ObjectKey>> partners;
   SelectIndexObjects(decision, partners);
   const std::map<SceneId, int> votes = CandidateScenes(decision, partners);
-  decision.loops = CompareCandidates(decision.scene, votes, /*apply_time_gap=*/true, decision.stats);
+  Outcomes outcomes;
+  decision.loops = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, /*apply_time_gap=*/true,
+                                     decision.stats, trace != nullptr ? &outcomes : nullptr);
+  if (trace != nullptr) FillTrace(decision, outcomes, *trace);
   return decision;
 }
 
@@ -305,7 +398,7 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
   std::map<SceneId, int> votes;
   for (const StoredObject& object : c.objects) VoteForMatchedLandmark(object, votes);
   DecisionStats stats;
-  std::vector<Loop> loops = CompareCandidates(c, votes, /*apply_time_gap=*/false, stats);
+  std::vector<Loop> loops = CompareCandidates(c, QueryFrameOf(scene), votes, /*apply_time_gap=*/false, stats);
   if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));
   return loops;
 }

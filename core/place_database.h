@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "core/descriptor_arena.h"
+#include "core/frame_matcher.h"
 #include "core/landmark_index.h"
 #include "core/object_matcher.h"
 #include "core/place_types.h"
@@ -39,11 +40,11 @@ namespace placerec {
 
 struct GeometricCheckOptions {
   // Beyond the paper; on by default: it removed every false loop that the
-  // looser step-5 thresholds below let through on tour (README "Loop closing").
+  // looser step-5 thresholds below let through on tour (core/README.md).
   bool enabled = true;
-  enum class Model { kFundamental, kHomography } model = Model::kFundamental;  // epipolar by default: scenes are 3-D
+  enum class Model { kFundamental, kHomography } model = Model::kHomography;
   double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
-  int min_inliers = 20;              // fewest RANSAC inliers for the loop to stand (15 let one false loop through on tour)
+  int min_inliers = 20;              // fewest RANSAC inliers for the loop to stand
 };
 
 struct PlaceDatabaseOptions {
@@ -91,6 +92,31 @@ struct DecisionStats {
   int compared = 0;           // candidate scenes compared in step 5
 };
 
+// Where steps 4-5 left one stored scene m for the current frame c, in the
+// order of the algorithm: what `placerec eval --explain` counts to say at
+// which stage a true loop was lost.
+enum class TraceStage {
+  kNoObjects,           // c or m has no salient object
+  kNotRefound,          // no object of c matches an object of m
+  kNotIndexed,          // no landmark of m's objects matches an object of c
+  kOutsideWindow,       // the landmarks that match lie outside the SIFT-count windows
+  kSketchFiltered,      // inside a window, but the sketch filter dropped them
+  kOtherLandmark,       // verified, but another landmark (not seen in m) matched better
+  kTimeGap,             // voted for, but the same robot's and too recent
+  kCutByMaxCandidates,  // voted for, but not among the max_candidates best
+  kCountRatio,          // step 5: |O_c| not close to |O_m|
+  kMatchedFraction,     // step 5: too small a share of O_m re-found in c
+  kGeometry,            // the geometric check refused it
+  kReported,            // a loop
+};
+const char* TraceStageName(TraceStage stage);
+
+// Asked of Decide for the scenes in `targets`; it fills one stage per target.
+struct DecisionTrace {
+  std::vector<SceneId> targets;     // set by the caller
+  std::vector<TraceStage> stages;   // filled by Decide, one per target
+};
+
 // The decision for one frame: everything Apply needs, and everything a
 // durable store must keep to rebuild the same index.
 struct Decision {
@@ -132,8 +158,10 @@ class PlaceDatabase {
   // tree, compares the candidate scenes and says new place or loop(s). Takes
   // a new scene id; changes nothing else. InvalidArgument for an empty robot
   // id or a non-finite time.
+  // With `trace`, also says for each of its targets where it was left
+  // (slower: for evaluation only).
   Result<Decision> Decide(const SceneDescription& scene, const RobotId& robot,
-                          double capture_time);
+                          double capture_time, DecisionTrace* trace = nullptr);
 
   // Makes a decision part of the index. Decisions of one robot must be
   // applied in the order they were decided.
@@ -198,10 +226,15 @@ class PlaceDatabase {
   std::map<SceneId, int> CandidateScenes(Decision& decision,
                                          const std::vector<std::vector<ObjectKey>>& partners) const;
   bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
-  std::vector<Loop> CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
-                                      bool apply_time_gap, DecisionStats& stats) const;
-  std::optional<Loop> CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c, const StoredScene& m) const;
-  int GeometricInliers(const SceneMatch& match) const;
+  using Outcomes = std::map<SceneId, TraceStage>;
+  std::vector<Loop> CompareCandidates(const StoredScene& c, const QueryFrame& frame,
+                                      const std::map<SceneId, int>& votes, bool apply_time_gap,
+                                      DecisionStats& stats, Outcomes* outcomes = nullptr) const;
+  std::optional<Loop> CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c, const StoredScene& m,
+                                    TraceStage& refused_at) const;
+  TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;
+  void FillTrace(const Decision& decision, const Outcomes& outcomes, DecisionTrace& trace) const;
+  int GeometricInliers(const FrameMatch& match) const;
 
   const PlaceDatabaseOptions options_;
   mutable std::shared_mutex mutex_;

@@ -1,5 +1,6 @@
 #include "core/saliency.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace placerec {
@@ -13,6 +14,10 @@ Status SaliencyOptions::Validate() const {
   if (max_area_fraction <= 0.0 || max_area_fraction > 1.0) {
     return InvalidArgumentError("saliency max_area_fraction must be in (0, 1]");
   }
+  if (!(target_share > 0.0 && target_share <= max_share && max_share <= 1.0)) {
+    return InvalidArgumentError("saliency shares must satisfy 0 < target_share <= max_share <= 1");
+  }
+  if (min_objects < 0) return InvalidArgumentError("saliency min_objects must be >= 0");
   return Status::Ok();
 }
 
@@ -60,6 +65,38 @@ void SplitOversized(const SuperpixelGraph& graph, double max_area, Grouping& gro
   grouping.region_kind = std::move(kinds);
 }
 
+// Criterion 1 and Section I's "certain number of features": the regions
+// that may be salient at all.
+bool Eligible(const Region& region, double image_area, const SaliencyOptions& options) {
+  return region.kind == RegionKind::kObject && region.sift_count >= options.min_sift &&
+         region.area <= options.max_area_fraction * image_area;
+}
+
+// The frame's own threshold: the eligible regions in descending eq. (3)
+// saliency fill the budget. Eq. (3) orders regions by keypoints per pixel
+// for every beta, so they are ranked by that density directly (exp() of a
+// sparse region underflows to equal zeros); ties keep the lower region id.
+void SelectByBudget(std::vector<Region>& regions, int frame_keypoints, double image_area,
+                    const SaliencyOptions& options) {
+  std::vector<std::size_t> order;
+  for (std::size_t r = 0; r < regions.size(); ++r) {
+    if (Eligible(regions[r], image_area, options)) order.push_back(r);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return regions[a].sift_count * regions[b].area > regions[b].sift_count * regions[a].area;
+  });
+  const double total = std::max(frame_keypoints, 1);
+  int kept = 0;
+  int objects = 0;
+  for (const std::size_t r : order) {
+    if (kept >= options.target_share * total && objects >= options.min_objects) break;
+    if (kept + regions[r].sift_count > options.max_share * total) continue;
+    regions[r].salient = true;
+    kept += regions[r].sift_count;
+    ++objects;
+  }
+}
+
 }  // namespace
 
 std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
@@ -76,11 +113,16 @@ std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& group
     region.sift_count += node.sift_count;
     region.bbox = region.bbox.empty() ? node.bbox : (region.bbox | node.bbox);
   }
+  int frame_keypoints = 0;
   for (Region& region : regions) {
+    frame_keypoints += region.sift_count;
     if (region.kind != RegionKind::kObject) continue;
     region.saliency = Saliency(region.area, region.sift_count, options.beta);
-    region.salient = region.saliency > options.threshold && region.sift_count >= options.min_sift &&
-                     region.area <= options.max_area_fraction * image_area;
+    region.salient = options.selection == SaliencyOptions::Selection::kThreshold &&
+                     region.saliency > options.threshold && Eligible(region, image_area, options);
+  }
+  if (options.selection == SaliencyOptions::Selection::kBudget) {
+    SelectByBudget(regions, frame_keypoints, image_area, options);
   }
   return regions;
 }

@@ -20,11 +20,30 @@ struct SaliencyOptions {
   // threshold below an object is salient under -ln(threshold)/beta = 116
   // pixels per keypoint. Chosen by measurement so about 30% of SIFT
   // descriptors are kept on the Strecha photos, as in Table 1 (0.005 keeps
-  // 48%, 0.006 34%, 0.007 23%, 0.01 9%; README "Parameters").
+  // 48%, 0.006 34%, 0.007 23%, 0.01 9%; core/README.md). Used by
+  // Selection::kThreshold; the budget ranks by eq. (3) whatever beta is.
   double beta = 0.006;
   // "Any region that has saliency value higher than a threshold value will be
-  // selected as a salient object."
+  // selected as a salient object" (Selection::kThreshold).
   double threshold = 0.5;
+  // How a frame's salient objects are chosen from the regions eq. (3) ranks.
+  //  kThreshold: the sentence above with one beta for every frame, an
+  //    absolute keypoint-density threshold (116 pixels a keypoint): on photos
+  //    less textured than the Strecha facades it leaves frames with no
+  //    salient object, on more textured ones it keeps nearly every descriptor.
+  //  kBudget (default): the threshold is the frame's own. Regions are taken
+  //    in descending eq. (3) saliency until they hold target_share of the
+  //    frame's keypoints ("only 30% of detected SIFT descriptors were
+  //    recorded", Table 1), and at least min_objects of them.
+  enum class Selection { kThreshold, kBudget } selection = Selection::kBudget;
+  // The share of the frame's keypoints the budget fills (Table 1's 30%).
+  double target_share = 0.30;
+  // A region that would take the kept share past this is passed over (one
+  // textured region must not take the frame's whole budget and more).
+  double max_share = 0.45;
+  // Fewest salient objects a frame keeps when it has that many candidate
+  // regions, even past target_share: a place needs several landmarks.
+  int min_objects = 3;
   // "Only keep those salient objects with a certain number of affine
   // covariant features inside as landmarks" (Section I): fewer than this many
   // keypoints cannot be matched reliably.

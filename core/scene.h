@@ -52,6 +52,12 @@ struct SceneDescription {
   cv::Size image_size;               // full resolution
   int sift_total = 0;                // keypoints detected in the image
   int sift_kept = 0;                 // keypoints inside salient objects (what a database stores)
+  // Every keypoint and descriptor of the frame (step 1). Only the salient
+  // objects' are ever stored; the place database matches the stored scenes
+  // against all of these when it decides this frame (core/frame_matcher.h).
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;               // CV_32F, one row per keypoint
+  std::vector<int> object_of_keypoint;  // per keypoint: index into salient_objects, or -1
   int superpixel_count = 0;          // |V|
   cv::Mat superpixel_labels;         // CV_32S, at the working resolution
   std::vector<int> region_of;        // per superpixel: index into regions

@@ -22,6 +22,12 @@ struct SiftOptions {
   double contrast_threshold = 0.04;  // Lowe's value
   double edge_threshold = 10.0;      // Lowe's value
   double sigma = 1.6;                // Lowe's value
+  // Beyond the paper: a frame whose longer side is below this is enlarged
+  // (bicubic) to it for detection and the keypoints are mapped back to the
+  // frame. A 160x120 frame holds ~80 keypoints, too few for objects to be
+  // re-found between views; enlarged to 480x360 it holds ~300 (measured
+  // on the corridor sequence; core/README.md). 0 turns it off.
+  int min_detection_side = 480;
 
   Status Validate() const;
 };
@@ -38,6 +44,7 @@ class SiftExtractor {
   Result<SiftFeatures> Extract(const cv::Mat& bgr);
 
  private:
+  int min_detection_side_;
   cv::Ptr<cv::SIFT> sift_;
   cv::Mat gray_;  // reused across frames: first touch of fresh memory is slow here
 };
