@@ -37,9 +37,35 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_flag("--probe-all,!--probe-index-only", o.probe_with_all_objects,
                    "search the range tree with every salient object, not only the index objects");
   command.add_flag("--geometry,!--no-geometry", o.geometry.enabled,
-                   "confirm loops with a RANSAC fundamental matrix");
+                   "confirm loops with a RANSAC geometric model");
+  command.add_option("--geometry-model", geometry_model,
+                     "the geometric check's model: homography (default) or fundamental")
+      ->check(CLI::IsMember({"homography", "fundamental"}));
   command.add_option("--min-inliers", o.geometry.min_inliers, "geometric check: fewest RANSAC inliers")
       ->capture_default_str();
+  command.add_option("--frame-max-distance", o.frame_matching.max_distance,
+                     "step 5: largest descriptor distance of a correspondence with the whole frame (0: none)")
+      ->capture_default_str();
+  command.add_option("--min-score", o.geometry.min_score,
+                     "a loop stands when its score (inliers / stored descriptors of m, plus temporal support) "
+                     "is at least this")
+      ->capture_default_str();
+  command.add_flag("--temporal,!--no-temporal", o.temporal.enabled,
+                   "temporal consistency: a loop next to the previous frame's loop is supported");
+  command.add_option("--temporal-window", o.temporal.window, "temporal support: scenes either side of m")
+      ->capture_default_str();
+  command.add_option("--temporal-history", o.temporal.history,
+                     "temporal support: the robot's last frames whose loops count")
+      ->capture_default_str();
+  command.add_option("--temporal-carry", o.temporal.carry,
+                     "temporal support: share of the previous loop's score a supported loop adds")
+      ->capture_default_str();
+}
+
+Status DatabaseFlags::Resolve() {
+  options.geometry.model = geometry_model == "fundamental" ? GeometricCheckOptions::Model::kFundamental
+                                                           : GeometricCheckOptions::Model::kHomography;
+  return options.Validate();
 }
 
 }  // namespace placerec::cli

@@ -2,6 +2,8 @@
 // shared by the subcommands that build a place database.
 #pragma once
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 #include "core/place_database.h"
@@ -10,11 +12,12 @@ namespace placerec::cli {
 
 struct DatabaseFlags {
   PlaceDatabaseOptions options;
+  std::string geometry_model = "homography";  // homography | fundamental
 
   // Registers the flags on `command`.
   void Register(CLI::App& command);
-  // Validates the options.
-  Status Resolve() const { return options.Validate(); }
+  // Applies the string flags to `options` and validates them.
+  Status Resolve();
 };
 
 }  // namespace placerec::cli

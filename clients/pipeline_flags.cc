@@ -23,6 +23,22 @@ void PipelineFlags::Register(CLI::App& command) {
   command.add_option("--saliency-threshold", options.saliency.threshold,
                      "eq. (3) threshold for a salient object")
       ->capture_default_str();
+  command.add_option("--saliency-selection", saliency_selection,
+                     "salient objects: budget (a share of each frame's keypoints, default) or threshold "
+                     "(eq. (3) with one threshold for every frame)")
+      ->check(CLI::IsMember({"budget", "threshold"}));
+  command.add_option("--target-share", options.saliency.target_share,
+                     "budget: share of the frame's keypoints the salient objects hold")
+      ->capture_default_str();
+  command.add_option("--max-share", options.saliency.max_share,
+                     "budget: a region that would take the kept share past this is passed over")
+      ->capture_default_str();
+  command.add_option("--min-objects", options.saliency.min_objects,
+                     "budget: fewest salient objects a frame keeps when it has that many")
+      ->capture_default_str();
+  command.add_option("--sift-min-side", options.sift.min_detection_side,
+                     "frames whose longer side is below this are enlarged to it for SIFT (0: never)")
+      ->capture_default_str();
   command.add_option("--rw-beta", options.random_walk.beta,
                      "random-walk edge weight exp(-beta * D_cyl^2)")
       ->capture_default_str();
@@ -34,6 +50,8 @@ Status PipelineFlags::Resolve() {
   options.superpixels.method = superpixel_method == "slic"        ? SuperpixelMethod::kSlic
                                : superpixel_method == "fh-opencv" ? SuperpixelMethod::kFelzenszwalbOpenCv
                                                                   : SuperpixelMethod::kFelzenszwalb;
+  options.saliency.selection = saliency_selection == "threshold" ? SaliencyOptions::Selection::kThreshold
+                                                                 : SaliencyOptions::Selection::kBudget;
   return options.Validate();
 }
 

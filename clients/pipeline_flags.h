@@ -12,7 +12,8 @@ namespace placerec::cli {
 
 struct PipelineFlags {
   std::string random_walk_mode = "superpixel";  // superpixel | pixel
-  std::string superpixel_method = "fh";         // fh | slic
+  std::string superpixel_method = "fh";         // fh | fh-opencv | slic
+  std::string saliency_selection = "budget";    // budget | threshold
   PipelineOptions options;
 
   // Registers the flags on `command`.

@@ -96,23 +96,31 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
   return slots;
 }
 
-std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
-                                                     const ObjectMatchOptions& matching) const {
+std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
+                                                  const ObjectMatchOptions& matching) const {
   ++queries_;
-  if (query.sift_count() == 0) return std::nullopt;
+  std::vector<LandmarkMatch> matches;
+  if (query.sift_count() == 0) return matches;
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
   const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
-  std::optional<LandmarkMatch> best;
   for (const std::uint32_t slot : shortlist) {
     const Landmark& landmark = landmarks_[slot];
-    const int n = ObjectCorrespondences(query, landmark.object, matching);
-    if (n == 0) continue;
-    if (!best || n > best->correspondences || (n == best->correspondences && landmark.id < best->id)) {
-      best = LandmarkMatch{landmark.id, n};
+    if (const int n = ObjectCorrespondences(query, landmark.object, matching); n > 0) {
+      matches.push_back(LandmarkMatch{landmark.id, n});
     }
   }
-  return best;
+  std::sort(matches.begin(), matches.end(), [](const LandmarkMatch& a, const LandmarkMatch& b) {
+    return a.correspondences > b.correspondences || (a.correspondences == b.correspondences && a.id < b.id);
+  });
+  return matches;
+}
+
+std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
+                                                     const ObjectMatchOptions& matching) const {
+  const std::vector<LandmarkMatch> matches = FindAll(query, matching);
+  if (matches.empty()) return std::nullopt;
+  return matches.front();
 }
 
 LandmarkIndex::Probe LandmarkIndex::Explain(const StoredObject& query, const LandmarkId& id) const {

@@ -84,6 +84,10 @@ class LandmarkIndex {
   std::optional<LandmarkMatch> FindBest(const StoredObject& query,
                                         const ObjectMatchOptions& matching) const;
 
+  // Every landmark of the shortlist that passes `matching`'s thresholds,
+  // most correspondences first: the candidates a query object votes for.
+  std::vector<LandmarkMatch> FindAll(const StoredObject& query, const ObjectMatchOptions& matching) const;
+
   // How a search by `query` treats landmark `id`, for explaining a miss.
   enum class Probe { kUnknown, kOutsideWindow, kFiltered, kShortlisted };
   Probe Explain(const StoredObject& query, const LandmarkId& id) const;

@@ -3,9 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
-#include <cstdlib>
 #include <set>
-#include <string>
 
 #include <opencv2/calib3d.hpp>
 
@@ -30,13 +28,9 @@ int StoredDescriptors(const StoredScene& m) {
   return n;
 }
 
-// EXPERIMENT
-double LoopScore(int inliers, const StoredScene& m) {
-  static const char* mode = std::getenv("PLACEREC_EXP_SCORE");
-  if (mode != nullptr && std::string(mode) == "fraction") {
-    return static_cast<double>(inliers) / std::max(StoredDescriptors(m), 1);
-  }
-  return static_cast<double>(inliers) / (inliers + 100.0);
+// The loop's own score: its inliers as a share of m's stored descriptors.
+double InlierShare(int inliers, const StoredScene& m) {
+  return static_cast<double>(inliers) / std::max(StoredDescriptors(m), 1);
 }
 
 }  // namespace
@@ -61,6 +55,7 @@ const char* TraceStageName(TraceStage stage) {
 
 Status PlaceDatabaseOptions::Validate() const {
   if (Status s = matching.Validate(); !s.ok()) return s;
+  if (Status s = frame_matching.Validate(); !s.ok()) return s;
   if (Status s = index.Validate(); !s.ok()) return s;
   if (recent_frames < 1) return InvalidArgumentError("recent_frames must be >= 1");
   if (min_object_count_ratio < 0.0 || min_object_count_ratio > 1.0) {
@@ -71,8 +66,14 @@ Status PlaceDatabaseOptions::Validate() const {
   }
   if (!(min_time_gap_s >= 0.0)) return InvalidArgumentError("min_time_gap_s must be >= 0");
   if (max_candidates < 1) return InvalidArgumentError("max_candidates must be >= 1");
-  if (geometry.min_inliers < 8) return InvalidArgumentError("geometry min_inliers must be >= 8");
+  if (geometry.min_inliers < 4) return InvalidArgumentError("geometry min_inliers must be >= 4 (a homography)");
   if (arena.chunk_bytes < (std::size_t{1} << 20)) return InvalidArgumentError("arena chunk_bytes must be >= 1 MB");
+  if (!(geometry.min_score >= 0.0 && geometry.min_score <= 1.0)) {
+    return InvalidArgumentError("geometry min_score must be in [0, 1]");
+  }
+  if (temporal.window < 0) return InvalidArgumentError("temporal window must be >= 0");
+  if (temporal.history < 1) return InvalidArgumentError("temporal history must be >= 1");
+  if (!(temporal.carry >= 0.0 && temporal.carry < 1.0)) return InvalidArgumentError("temporal carry must be in [0, 1)");
   if (geometry.ransac_threshold_px <= 0.0) {
     return InvalidArgumentError("geometry ransac_threshold_px must be > 0");
   }
@@ -135,9 +136,10 @@ void PlaceDatabase::SelectIndexObjects(Decision& decision,
 // match and the landmarks of the objects it re-observes (found now or
 // earlier), by correspondences; none when nothing passes the thresholds.
 std::optional<LandmarkId> PlaceDatabase::LandmarkFor(
-    const StoredObject& object, const std::vector<ObjectKey>& partners,
+    const StoredObject& object, const std::vector<LandmarkMatch>& matches, const std::vector<ObjectKey>& partners,
     const std::map<ObjectKey, LandmarkId>& pending) const {
-  std::optional<LandmarkMatch> best = landmarks_.FindBest(object, options_.matching);
+  std::optional<LandmarkMatch> best;
+  if (!matches.empty()) best = matches.front();
   for (const ObjectKey& partner : partners) {
     const auto p = pending.find(partner);
     const auto known = landmark_of_.find(partner);
@@ -152,12 +154,15 @@ std::optional<LandmarkId> PlaceDatabase::LandmarkFor(
   return best->id;
 }
 
-// A search of the range tree that inserts nothing: the scenes of the
-// landmark `object` matches, if any, get a vote.
-void PlaceDatabase::VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const {
-  const std::optional<LandmarkMatch> match = landmarks_.FindBest(object, options_.matching);
-  if (!match) return;
-  for (const SceneId s : landmarks_.ScenesOf(match->id)) ++votes[s];
+// The scenes of every landmark an object matches ("output the scene number
+// set s of o_m"), into `seen`: each verified landmark that passes, not only
+// the best, since a place seen from another side matches its own landmark
+// less well than a look-alike (the recall ledger's "another landmark
+// matched better": 4 of castle-P30's 14 loop frames with the best alone).
+void PlaceDatabase::ScenesOfMatches(const std::vector<LandmarkMatch>& matches, std::set<SceneId>& seen) const {
+  for (const LandmarkMatch& match : matches) {
+    for (const SceneId s : landmarks_.ScenesOf(match.id)) seen.insert(s);
+  }
 }
 
 // Step 4: every index object searches the range tree; a match adds the
@@ -168,27 +173,33 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   std::map<ObjectKey, LandmarkId> pending;  // landmarks founded or joined in this decision
   for (const ObjectKey& key : decision.promoted) {
     const StoredObject* object = FindObject(key);
-    const std::optional<LandmarkId> id = LandmarkFor(*object, {}, pending);
+    const std::optional<LandmarkId> id =
+        LandmarkFor(*object, landmarks_.FindAll(*object, options_.matching), {}, pending);
     pending[key] = id.value_or(key);
     decision.landmark_of.emplace_back(key, id.value_or(key));
   }
   std::map<SceneId, int> votes;
   const StoredScene& c = decision.scene;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
-    if (!decision.index_object[i]) {
-      if (options_.probe_with_all_objects) VoteForMatchedLandmark(c.objects[i], votes);
-      continue;
+    const bool index_object = decision.index_object[i];
+    if (!index_object && !options_.probe_with_all_objects) continue;
+    const std::vector<LandmarkMatch> matches = landmarks_.FindAll(c.objects[i], options_.matching);
+    std::set<SceneId> seen;
+    ScenesOfMatches(matches, seen);
+    if (index_object) {
+      ++decision.stats.index_objects;
+      const ObjectKey key{c.id, static_cast<int>(i)};
+      const std::optional<LandmarkId> id = LandmarkFor(c.objects[i], matches, partners[i], pending);
+      decision.landmark_of.emplace_back(key, id.value_or(key));
+      if (id) {
+        ++decision.stats.landmark_matches;
+        for (const SceneId s : landmarks_.ScenesOf(*id)) seen.insert(s);
+        for (const auto& [object, landmark] : pending) {
+          if (landmark == *id) seen.insert(object.scene);
+        }
+      }
     }
-    ++decision.stats.index_objects;
-    const ObjectKey key{c.id, static_cast<int>(i)};
-    const std::optional<LandmarkId> id = LandmarkFor(c.objects[i], partners[i], pending);
-    decision.landmark_of.emplace_back(key, id.value_or(key));
-    if (!id) continue;
-    ++decision.stats.landmark_matches;
-    for (const SceneId s : landmarks_.ScenesOf(*id)) ++votes[s];
-    for (const auto& [object, landmark] : pending) {
-      if (landmark == *id) ++votes[object.scene];
-    }
+    for (const SceneId s : seen) ++votes[s];
   }
   votes.erase(c.id);
   return votes;
@@ -217,7 +228,8 @@ int PlaceDatabase::GeometricInliers(const FrameMatch& match) const {
 // descriptor of the current frame (core/frame_matcher.h), so "matched" is
 // counted from m's side: the share of O_m re-found in c.
 std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c,
-                                                 const StoredScene& m, TraceStage& refused_at) const {
+                                                 const StoredScene& m, double support,
+                                                 TraceStage& refused_at) const {
   const double nc = static_cast<double>(c.objects.size());
   const double nm = static_cast<double>(m.objects.size());
   refused_at = TraceStage::kCountRatio;
@@ -230,11 +242,17 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
   if (matched < options_.min_matched_fraction) return std::nullopt;
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
-    const int inliers = GeometricInliers(match);
     refused_at = TraceStage::kGeometry;
-    if (inliers < options_.geometry.min_inliers) return std::nullopt;
+    // Every correspondence an inlier would not reach min_score: RANSAC
+    // (the dearest part of step 5) cannot change the answer.
+    const int correspondences = static_cast<int>(match.points_query.size());
+    if (InlierShare(correspondences, m) + options_.temporal.carry * support < options_.geometry.min_score) {
+      return std::nullopt;
+    }
+    const int inliers = GeometricInliers(match);
     loop.inliers = inliers;
-    loop.score = LoopScore(inliers, m);
+    loop.score = std::min(1.0, InlierShare(inliers, m) + options_.temporal.carry * support);
+    if (inliers < options_.geometry.min_inliers || loop.score < options_.geometry.min_score) return std::nullopt;
   }
   return loop;
 }
@@ -243,8 +261,55 @@ bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) 
   return c.robot != m.robot || std::abs(c.capture_time - m.capture_time) >= options_.min_time_gap_s;
 }
 
+// The loops of the robot's last temporal.history frames, each score
+// discounted by carry once per frame between (the support of the previous
+// frame's loops is discounted once more in CompareScenes).
+std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
+  std::vector<Loop> previous;
+  const auto it = robots_.find(robot.value);
+  if (it == robots_.end() || !options_.temporal.enabled) return previous;
+  double discount = 1.0;
+  for (const std::vector<Loop>& loops : it->second.recent_loops) {
+    for (Loop loop : loops) {
+      loop.score *= discount;
+      previous.push_back(std::move(loop));
+    }
+    discount *= options_.temporal.carry;
+  }
+  return previous;
+}
+
+// The scenes of each previous loop's robot at most `window` scenes from the
+// scene it closed on, in capture order.
+std::set<SceneId> PlaceDatabase::TemporalCandidates(const std::vector<Loop>& previous) const {
+  std::set<SceneId> near;
+  for (const Loop& p : previous) {
+    const auto robot = robots_.find(p.robot.value);
+    if (robot == robots_.end()) continue;
+    const std::map<double, SceneId>& order = robot->second.by_capture_time;
+    const auto at = order.find(p.capture_time);
+    if (at == order.end()) continue;
+    auto lo = at;
+    for (int k = 0; k < options_.temporal.window && lo != order.begin(); ++k) --lo;
+    auto hi = at;
+    for (int k = 0; k <= options_.temporal.window && hi != order.end(); ++k) ++hi;
+    for (auto it = lo; it != hi; ++it) near.insert(it->second);
+  }
+  return near;
+}
+
+// The best score of a previous loop onto a scene within `window` scenes of m.
+double PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous, const StoredScene& m) const {
+  double best = 0.0;
+  for (const Loop& p : previous) {
+    if (p.robot == m.robot && TemporalCandidates({p}).contains(m.id)) best = std::max(best, p.score);
+  }
+  return best;
+}
+
 std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
-                                                   const std::map<SceneId, int>& votes, bool apply_time_gap,
+                                                   const std::map<SceneId, int>& votes,
+                                                   const std::vector<Loop>& previous, bool apply_time_gap,
                                                    DecisionStats& stats, Outcomes* outcomes) const {
   std::vector<std::pair<int, SceneId>> ranked;
   for (const auto& [scene, n] : votes) {
@@ -270,12 +335,23 @@ std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const Q
     }
     ranked.resize(static_cast<std::size_t>(options_.max_candidates));
   }
+  // The scenes next to the previous frame's loops are compared too, votes or
+  // not: the range tree may miss a place the previous frame already found.
+  for (const SceneId scene : TemporalCandidates(previous)) {
+    const auto it = scenes_.find(scene);
+    if (scene == c.id || it == scenes_.end() || (apply_time_gap && !FarEnoughInTime(c, it->second.scene))) continue;
+    if (std::none_of(ranked.begin(), ranked.end(), [&](const auto& r) { return r.second == scene; })) {
+      ranked.push_back({0, scene});
+      if (outcomes != nullptr) outcomes->erase(scene);
+    }
+  }
   std::vector<Loop> loops;
-  const FrameMatcher matcher_c(frame, options_.matching);  // c's descriptors prepared once for every candidate
+  const FrameMatcher matcher_c(frame, options_.frame_matching);  // c's descriptors prepared once for every candidate
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
     TraceStage refused_at = TraceStage::kReported;
-    std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene, refused_at);
+    const StoredScene& m = scenes_.at(scene).scene;
+    std::optional<Loop> loop = CompareScenes(matcher_c, c, m, TemporalSupport(previous, m), refused_at);
     if (outcomes != nullptr) (*outcomes)[scene] = loop ? TraceStage::kReported : refused_at;
     if (loop) loops.push_back(std::move(*loop));
   }
@@ -334,8 +410,8 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   SelectIndexObjects(decision, partners);
   const std::map<SceneId, int> votes = CandidateScenes(decision, partners);
   Outcomes outcomes;
-  decision.loops = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, /*apply_time_gap=*/true,
-                                     decision.stats, trace != nullptr ? &outcomes : nullptr);
+  decision.loops = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, PreviousLoops(robot),
+                                     /*apply_time_gap=*/true, decision.stats, trace != nullptr ? &outcomes : nullptr);
   if (trace != nullptr) FillTrace(decision, outcomes, *trace);
   return decision;
 }
@@ -383,6 +459,8 @@ void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
   }
   RobotState& robot = robots_[c.robot.value];
   robot.by_capture_time.emplace(c.capture_time, c.id);
+  robot.recent_loops.push_front(decision.loops);
+  while (static_cast<int>(robot.recent_loops.size()) > options_.temporal.history) robot.recent_loops.pop_back();
   std::deque<SceneId>& recent = robot.recent;
   recent.push_back(c.id);
   while (static_cast<int>(recent.size()) > options_.recent_frames) recent.pop_front();
@@ -396,9 +474,13 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
   StoredScene c = ToStoredScene(scene, RobotId{}, 0.0);
   std::shared_lock lock(mutex_);
   std::map<SceneId, int> votes;
-  for (const StoredObject& object : c.objects) VoteForMatchedLandmark(object, votes);
+  for (const StoredObject& object : c.objects) {
+    std::set<SceneId> seen;
+    ScenesOfMatches(landmarks_.FindAll(object, options_.matching), seen);
+    for (const SceneId s : seen) ++votes[s];
+  }
   DecisionStats stats;
-  std::vector<Loop> loops = CompareCandidates(c, QueryFrameOf(scene), votes, /*apply_time_gap=*/false, stats);
+  std::vector<Loop> loops = CompareCandidates(c, QueryFrameOf(scene), votes, {}, /*apply_time_gap=*/false, stats);
   if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));
   return loops;
 }

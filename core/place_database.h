@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <shared_mutex>
 #include <unordered_map>
 #include <vector>
@@ -44,11 +45,45 @@ struct GeometricCheckOptions {
   bool enabled = true;
   enum class Model { kFundamental, kHomography } model = Model::kHomography;
   double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
-  int min_inliers = 20;              // fewest RANSAC inliers for the loop to stand
+  int min_inliers = 8;               // fewest RANSAC inliers for the loop to stand at all
+  // The loop's score is its inliers as a share of m's stored descriptors (a
+  // relative measure: a scene that stores 300 descriptors and one that
+  // stores 1,500 are judged alike), plus its temporal support; a loop
+  // stands when the score is at least this.
+  double min_score = 0.05;
 };
 
+// Beyond the paper: temporal consistency over a robot's consecutive frames,
+// as DLoopDetector and RTAB-Map use. A loop of c onto m is supported when
+// the robot's previous frame closed a loop onto a scene of m's robot at most
+// `window` scenes from m: true revisits come in runs, chance matches alone.
+struct TemporalOptions {
+  bool enabled = true;
+  int window = 2;       // scenes either side of m
+  // A supported loop's score adds this share of its support's score, so a
+  // run of loops onto one place accumulates evidence (0.7 let chance loops
+  // accumulate too: castle-P30 0.93 -> 0.86).
+  double carry = 0.5;
+  // The robot's last frames whose loops give support, the previous one
+  // first; a loop k frames back counts carry^k of its score, so one frame
+  // that missed the place does not break a run.
+  int history = 3;
+};
+
+// Step 5's matching of a candidate's stored descriptors with every
+// descriptor of the current frame: Lowe's ratio test with a looser distance
+// cut than object matching, since the ratio test runs against the whole
+// frame here (castle-P30 and tour, recall at 100% precision: 180 -> 0.71 /
+// 0.70, 250 -> 0.93 / 0.82; core/README.md).
+inline ObjectMatchOptions DefaultFrameMatching() {
+  ObjectMatchOptions options;
+  options.max_distance = 250.0;
+  return options;
+}
+
 struct PlaceDatabaseOptions {
-  ObjectMatchOptions matching;   // object matching (ratio test)
+  ObjectMatchOptions matching;   // object matching (ratio test): index objects, landmarks
+  ObjectMatchOptions frame_matching = DefaultFrameMatching();  // step 5 (core/frame_matcher.h)
   LandmarkIndexOptions index;    // the range tree of index objects
   // Section III.B: "comparing the set of salient objects obtained in current
   // position with those obtained in previous positions": an object is an
@@ -79,6 +114,7 @@ struct PlaceDatabaseOptions {
   // index objects were not re-observed (README "Loop closing").
   bool probe_with_all_objects = true;
   GeometricCheckOptions geometry;
+  TemporalOptions temporal;
   DescriptorArenaOptions arena;  // where the stored scenes' descriptors live (huge pages)
 
   Status Validate() const;
@@ -210,6 +246,7 @@ class PlaceDatabase {
   struct RobotState {
     std::deque<SceneId> recent;             // last recent_frames scenes, oldest first
     std::map<double, SceneId> by_capture_time;  // every scene of the robot (a resend is found here)
+    std::deque<std::vector<Loop>> recent_loops;  // the loops of its last temporal.history frames, newest first
   };
   struct SceneEntry {
     StoredScene scene;
@@ -220,18 +257,23 @@ class PlaceDatabase {
   const StoredObject* FindObject(const ObjectKey& key) const;
   bool IsIndexObject(const ObjectKey& key) const;
   void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
-  std::optional<LandmarkId> LandmarkFor(const StoredObject& object, const std::vector<ObjectKey>& partners,
+  std::optional<LandmarkId> LandmarkFor(const StoredObject& object, const std::vector<LandmarkMatch>& matches,
+                                        const std::vector<ObjectKey>& partners,
                                         const std::map<ObjectKey, LandmarkId>& pending) const;
-  void VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const;
+  void ScenesOfMatches(const std::vector<LandmarkMatch>& matches, std::set<SceneId>& seen) const;
   std::map<SceneId, int> CandidateScenes(Decision& decision,
                                          const std::vector<std::vector<ObjectKey>>& partners) const;
   bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
   using Outcomes = std::map<SceneId, TraceStage>;
+  // The robot's previous frame's loops: what temporal support is read from.
+  std::vector<Loop> PreviousLoops(const RobotId& robot) const;
+  std::set<SceneId> TemporalCandidates(const std::vector<Loop>& previous) const;
+  double TemporalSupport(const std::vector<Loop>& previous, const StoredScene& m) const;
   std::vector<Loop> CompareCandidates(const StoredScene& c, const QueryFrame& frame,
-                                      const std::map<SceneId, int>& votes, bool apply_time_gap,
-                                      DecisionStats& stats, Outcomes* outcomes = nullptr) const;
+                                      const std::map<SceneId, int>& votes, const std::vector<Loop>& previous,
+                                      bool apply_time_gap, DecisionStats& stats, Outcomes* outcomes = nullptr) const;
   std::optional<Loop> CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c, const StoredScene& m,
-                                    TraceStage& refused_at) const;
+                                    double support, TraceStage& refused_at) const;
   TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;
   void FillTrace(const Decision& decision, const Outcomes& outcomes, DecisionTrace& trace) const;
   int GeometricInliers(const FrameMatch& match) const;

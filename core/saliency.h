@@ -37,7 +37,7 @@ struct SaliencyOptions {
   //    recorded", Table 1), and at least min_objects of them.
   enum class Selection { kThreshold, kBudget } selection = Selection::kBudget;
   // The share of the frame's keypoints the budget fills (Table 1's 30%).
-  double target_share = 0.30;
+  double target_share = 0.25;
   // A region that would take the kept share past this is passed over (one
   // textured region must not take the frame's whole budget and more).
   double max_share = 0.45;

@@ -13,7 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   prometheus-cpp-dev
   clang-14 libclang-rt-14-dev
-  openssl python3
+  openssl python3 python3-skimage
 )
 
 sudo_cmd=()

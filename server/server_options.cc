@@ -112,6 +112,7 @@ Result<ServerOptions> ParseServerOptions(int argc, char** argv) {
     return InvalidArgumentError(e.what());
   }
   if (Status s = pipeline_flags.Resolve(); !s.ok()) return s;
+  if (Status s = database_flags.Resolve(); !s.ok()) return s;
   const ImageLimits limits = options.pipeline.limits;
   options.pipeline = pipeline_flags.options;
   options.pipeline.limits = limits;

@@ -8,7 +8,7 @@ placerec_add_test(client_support_test
 # placerec-server processes on 127.0.0.1 (tests/server_process.h).
 placerec_add_test(clients_test
   SOURCES cli_runner.cc json_lines.cc submit_inspect_test.cc submit_robots_test.cc cli_errors_test.cc load_test.cc
-    cli_tls_test.cc
+    cli_tls_test.cc eval_test.cc
   LABEL clients
   LIBS protobuf::libprotobuf opencv_imgcodecs)
 add_dependencies(clients_test placerec placerec-load placerec-server)

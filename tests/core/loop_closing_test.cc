@@ -1,7 +1,8 @@
 // Loop closing on the shared Strecha sequences, through the real pipeline
 // and place database with their default options: castle-P30's loop is
-// closed (the last frames back to the first ones) with no false loop, and
-// fountain-P11 (one arc, no revisit) reports no false loop.
+// closed (the last frames back to the first ones) with no false loop and
+// nearly every loop frame found, and fountain-P11 (one arc, no revisit) and
+// tour (three sites in turn) report no false loop.
 #include <map>
 #include <vector>
 
@@ -70,9 +71,24 @@ TEST(LoopClosing, CastleLoopIsClosedWithNoFalseLoop) {
   EXPECT_TRUE(closed) << "no loop from frames 25-29 back to frames 0-9";
 }
 
+TEST(LoopClosing, CastleFindsNearlyEveryLoopFrame) {
+  PLACEREC_REQUIRE_DATA();
+  const SequenceRun run = RunSequence("castle-P30");
+  const LoopEvaluator evaluator(run.frames, run.truth, PlaceDatabaseOptions{}.min_time_gap_s);
+  const LoopMetrics metrics = evaluator.Evaluate(run.detections);
+  EXPECT_EQ(metrics.false_detections, 0);
+  // 13 of 14 measured on 2026-12-17 (core/README.md); the sift-ransac peer finds 13 too.
+  EXPECT_GE(metrics.recall, 0.85) << metrics.loop_frames_detected << " of " << metrics.loop_frames;
+}
+
 TEST(LoopClosing, FountainHasNoFalseLoop) {
   PLACEREC_REQUIRE_DATA();
   ExpectNoFalseLoop(RunSequence("fountain-P11"));
+}
+
+TEST(LoopClosing, TourHasNoFalseLoop) {
+  PLACEREC_REQUIRE_DATA();
+  ExpectNoFalseLoop(RunSequence("tour"));
 }
 
 }  // namespace

@@ -37,7 +37,6 @@ TEST(PipelineOnPhotos, EveryStrechaImageSegmentsAndYieldsSalientObjects) {
       EXPECT_EQ(static_cast<int>(o.keypoints.size()), o.descriptors.rows);
       EXPECT_EQ(o.descriptors.cols, 128);
       EXPECT_GE(static_cast<int>(o.keypoints.size()), pipeline.options().saliency.min_sift);
-      EXPECT_GT(o.saliency, pipeline.options().saliency.threshold);
       EXPECT_FALSE(o.contour.empty());
       for (const cv::KeyPoint& kp : o.keypoints) {
         EXPECT_TRUE(o.bbox.contains(cv::Point(static_cast<int>(kp.pt.x), static_cast<int>(kp.pt.y))))

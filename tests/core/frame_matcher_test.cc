@@ -1,0 +1,75 @@
+// Step 5 against the whole query frame (core/frame_matcher.h), on real
+// photos: a stored scene's objects find more correspondences among every
+// descriptor of the next view than among its salient objects alone, each
+// query keypoint is used once, and an unrelated photo finds few.
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/frame_matcher.h"
+#include "core/pipeline.h"
+#include "core/place_database.h"
+#include "tests/test_data.h"
+
+namespace placerec {
+namespace {
+
+SceneDescription Describe(Pipeline& pipeline, const std::string& path) {
+  Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(path));
+  EXPECT_TRUE(scene.ok()) << path;
+  return scene.ok() ? std::move(*scene) : SceneDescription{};
+}
+
+TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
+  PLACEREC_REQUIRE_DATA();
+  const std::vector<std::string> castle = testing::StrechaImages("strecha-768/castle-P30");
+  const std::vector<std::string> herz = testing::StrechaImages("strecha-768/Herz-Jesus-P25");
+  ASSERT_GE(castle.size(), 3u);
+  ASSERT_FALSE(herz.empty());
+  Pipeline pipeline(PipelineOptions{});
+  const SceneDescription query = Describe(pipeline, castle[2]);
+  const StoredScene stored = ToStoredScene(Describe(pipeline, castle[1]), RobotId{"r1"}, 0.0);
+  const StoredScene unrelated = ToStoredScene(Describe(pipeline, herz[0]), RobotId{"r1"}, 0.0);
+  ASSERT_EQ(query.keypoints.size(), static_cast<std::size_t>(query.descriptors.rows));
+  ASSERT_EQ(query.object_of_keypoint.size(), query.keypoints.size());
+
+  const QueryFrame whole = QueryFrameOf(query);
+  EXPECT_EQ(whole.points.size(), query.keypoints.size());
+  const QueryFrame objects_only = QueryFrameOf(ToStoredScene(query, RobotId{"r1"}, 0.0).objects);
+  EXPECT_EQ(objects_only.points.size(), static_cast<std::size_t>(query.sift_kept));
+
+  const ObjectMatchOptions options = PlaceDatabaseOptions{}.frame_matching;
+  const FrameMatch full = FrameMatcher(whole, options).Match(stored.objects);
+  const FrameMatch salient = FrameMatcher(objects_only, options).Match(stored.objects);
+  const FrameMatch chance = FrameMatcher(whole, options).Match(unrelated.objects);
+  std::printf("castle 0002 vs stored 0001: %zu correspondences with the whole frame, %zu with its objects; "
+              "Herz-Jesus 0000: %zu\n",
+              full.points_query.size(), salient.points_query.size(), chance.points_query.size());
+  EXPECT_GT(full.points_query.size(), 2 * salient.points_query.size());
+  EXPECT_GT(full.points_query.size(), 4 * chance.points_query.size());
+  EXPECT_GT(full.other_objects_refound, chance.other_objects_refound);
+
+  std::set<std::pair<float, float>> used;
+  for (const cv::Point2f& p : full.points_query) EXPECT_TRUE(used.insert({p.x, p.y}).second) << "query point used twice";
+  std::set<int> query_objects, other_objects;
+  for (const ObjectPair& pair : full.pairs) {
+    EXPECT_TRUE(query_objects.insert(pair.query).second) << "pairs not one to one";
+    EXPECT_TRUE(other_objects.insert(pair.other).second) << "pairs not one to one";
+    EXPECT_GE(pair.correspondences, options.min_correspondences);
+  }
+}
+
+TEST(FrameMatcher, AnEmptySceneMatchesNothing) {
+  QueryFrame frame;
+  frame.descriptors.create(0, 128, CV_8U);
+  const FrameMatch match = FrameMatcher(frame, ObjectMatchOptions{}).Match({});
+  EXPECT_TRUE(match.points_query.empty());
+  EXPECT_TRUE(match.pairs.empty());
+  EXPECT_EQ(match.other_objects_refound, 0);
+}
+
+}  // namespace
+}  // namespace placerec
