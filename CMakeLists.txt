@@ -19,7 +19,7 @@ set(PLACEREC_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
 # Warnings on for our own code; third-party headers come in as SYSTEM includes.
 set(PLACEREC_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic)
 
-# Instrumented builds (README "Security and reliability"), for every target:
+# Instrumented builds (tests/README.md "Sanitizers"), for every target:
 # PLACEREC_SANITIZE=address (ASan + UBSan) or thread (TSan) with gcc or clang,
 # scripts/sanitize.sh; PLACEREC_FUZZ with clang for the libFuzzer targets of
 # tests/fuzz, scripts/fuzz.sh. Debian's OpenCV, gRPC and protobuf stay

@@ -1,11 +1,9 @@
-# Shared by the placerec CLI and the offline benchmarks: flags and drawing.
+# Shared by the placerec subcommands and placerec-load: drawing and JSON.
 add_library(placerec_cli_support STATIC
-  pipeline_flags.cc
-  database_flags.cc
   overlay.cc
   json_writer.cc
 )
-target_link_libraries(placerec_cli_support PUBLIC placerec_core CLI11::CLI11)
+target_link_libraries(placerec_cli_support PUBLIC placerec_core)
 target_compile_options(placerec_cli_support PRIVATE ${PLACEREC_WARNINGS})
 
 # Shared by the networked subcommands and placerec-load: the connection flags
@@ -20,7 +18,7 @@ add_library(placerec_client_support STATIC
   proto_output.cc
   time_text.cc
 )
-target_link_libraries(placerec_client_support PUBLIC placerec_proto placerec_health_proto placerec_cli_support)
+target_link_libraries(placerec_client_support PUBLIC placerec_proto placerec_health_proto placerec_cli_support CLI11::CLI11)
 target_compile_options(placerec_client_support PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec
@@ -39,7 +37,7 @@ add_executable(placerec
   loop_drawing.cc
   health_command.cc
 )
-target_link_libraries(placerec PRIVATE placerec_client_support placerec_cli_support spdlog::spdlog)
+target_link_libraries(placerec PRIVATE placerec_client_support placerec_cli_support placerec_flags spdlog::spdlog)
 target_compile_options(placerec PRIVATE ${PLACEREC_WARNINGS})
 
 # placerec-load: the load generator (clients/load/).

@@ -26,16 +26,16 @@
 
 #include "clients/commands.h"
 #include "clients/json_writer.h"
-#include "clients/database_flags.h"
+#include "core/flags/database_flags.h"
 #include "clients/fig6_plot.h"
-#include "clients/pipeline_flags.h"
+#include "core/flags/pipeline_flags.h"
 #include "clients/progress_bar.h"
 #include "core/evaluation.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/segmentation/pipeline.h"
+#include "core/places/place_database.h"
 #include "core/sequence.h"
 #include "core/sift.h"
-#include "core/sift_database.h"
+#include "core/places/sift_database.h"
 
 namespace placerec::cli {
 namespace {

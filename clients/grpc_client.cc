@@ -90,7 +90,9 @@ Status CheckFlags(const ConnectionFlags& flags) {
 }  // namespace
 
 void ConnectionFlags::Register(CLI::App& command) {
-  command.add_option("--server", server, "the server, host:port")->capture_default_str();
+  command.add_option("--server", server, "the server, host:port (default: $PLACEREC_SERVER, else 127.0.0.1:50051)")
+      ->envname("PLACEREC_SERVER")
+      ->capture_default_str();
   command.add_option("--ca", ca_file, "use TLS, trusting this CA (PEM); without it the channel is insecure")
       ->check(CLI::ExistingFile);
   command.add_option("--cert", cert_file, "client certificate (PEM) for mutual TLS; needs --key and --ca")

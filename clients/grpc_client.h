@@ -31,7 +31,7 @@ namespace placerec::cli {
 
 // The flags every networked subcommand takes.
 struct ConnectionFlags {
-  std::string server = "127.0.0.1:50051";  // host:port, or any gRPC target URI
+  std::string server = "127.0.0.1:50051";  // host:port, or any gRPC target URI ($PLACEREC_SERVER when set)
   std::string ca_file;                     // TLS with this CA; insecure without it
   std::string cert_file;                   // client certificate (mutual TLS), with key_file
   std::string key_file;

@@ -12,8 +12,8 @@
 #include "clients/commands.h"
 #include "clients/json_writer.h"
 #include "clients/overlay.h"
-#include "clients/pipeline_flags.h"
-#include "core/pipeline.h"
+#include "core/flags/pipeline_flags.h"
+#include "core/segmentation/pipeline.h"
 
 namespace placerec::cli {
 namespace {

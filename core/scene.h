@@ -3,14 +3,29 @@
 // Thread-compatible value type.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
-#include "core/jigsaw.h"
-
 namespace placerec {
+
+// What a region of the final segmentation is (Section II).
+enum class RegionKind : std::uint8_t { kSky, kGround, kObject };
+
+// What the jigsaw testing loop (Section II.B) decided, for measuring and for comparing graph modes.
+struct JigsawStats {
+  int known_at_start = 0;      // |V_k| after sky and ground
+  int large = 0;               // |V_uk,b|
+  int small = 0;               // |V_uk,s|
+  int tests = 0;               // random-walk solves run
+  int decided_directly = 0;    // large superpixels put straight into V_k
+  int undecided = 0;           // large superpixels that went through V_ud
+  int merged_pairs = 0;        // undecided pairs that both agreed
+  int small_assigned = 0;      // small superpixels given to a large neighbour
+  int small_independent = 0;   // small superpixels left as small objects
+};
 
 // One region of the final segmentation: the sky, the ground, or an object
 // (one or more superpixels grouped by the jigsaw puzzle).

@@ -5,7 +5,7 @@
 #   docker compose -f docker/compose.yaml exec placerec placerec stats
 #
 # The ports are published on the host's loopback only: this file serves
-# plaintext (--insecure). README.md ("Clients", docker) says how to add TLS
+# plaintext (--insecure). server/README.md ("Docker") says how to add TLS
 # and tokens before exposing it further.
 services:
   placerec:

@@ -14,7 +14,7 @@
 #            libgrpc is not instrumented, and its callback API hands calls,
 #            buffers and reactors between its threads through abseil
 #            primitives TSan cannot see, so every call reads as races
-#            inside grpcpp's headers (README "Sanitizers").
+#            inside grpcpp's headers (tests/README.md "Sanitizers").
 #            tests/tsan.supp suppresses reports from inside Debian's
 #            uninstrumented libraries
 # Any sanitizer report fails the run (halt_on_error). Prints the build and

@@ -13,9 +13,9 @@ add_library(placerec_server_lib STATIC
   watch_loops_reactor.cc
 )
 target_link_libraries(placerec_server_lib
-  PUBLIC placerec_core placerec_storage placerec_proto gRPC::grpc++ prometheus-cpp::core prometheus-cpp::pull
-         spdlog::spdlog
-  PRIVATE placerec_cli_support)
+  PUBLIC placerec_segmentation placerec_places placerec_storage placerec_proto gRPC::grpc++ prometheus-cpp::core
+         prometheus-cpp::pull spdlog::spdlog
+  PRIVATE placerec_flags)
 target_compile_definitions(placerec_server_lib PUBLIC PLACEREC_VERSION="${PROJECT_VERSION}")
 target_compile_options(placerec_server_lib PRIVATE ${PLACEREC_WARNINGS})
 

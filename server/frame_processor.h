@@ -29,8 +29,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "core/status.h"
 #include "core/thumbnail.h"
 #include "storage/store.h"

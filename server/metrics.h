@@ -21,7 +21,7 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "core/status.h"
 #include "server/frame_processor.h"
 

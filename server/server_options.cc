@@ -2,8 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "clients/database_flags.h"
-#include "clients/pipeline_flags.h"
+#include "core/flags/database_flags.h"
+#include "core/flags/pipeline_flags.h"
 
 namespace placerec::server {
 namespace {

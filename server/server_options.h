@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "core/image_decode.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "core/status.h"
 #include "core/thumbnail.h"
 #include "storage/store.h"

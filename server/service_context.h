@@ -6,7 +6,7 @@
 #include <chrono>
 #include <string>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "server/auth.h"
 #include "server/frame_processor.h"
 #include "server/loop_feed.h"

@@ -1,4 +1,4 @@
-# The durable mirror of the place database (README "Storage"). The only
+# The durable mirror of the place database (storage/README.md). The only
 # module that includes sqlite3.h.
 add_library(placerec_storage
   sqlite_handle.cc
@@ -16,6 +16,6 @@ add_library(placerec_storage
   rebuild.cc
 )
 target_link_libraries(placerec_storage
-  PUBLIC placerec_core
+  PUBLIC placerec_places
   PRIVATE SQLite::SQLite3 spdlog::spdlog)
 target_compile_options(placerec_storage PRIVATE ${PLACEREC_WARNINGS})

@@ -14,7 +14,7 @@
 #include <memory>
 #include <string>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "storage/sqlite_handle.h"
 
 namespace placerec::storage {

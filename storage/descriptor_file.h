@@ -5,7 +5,7 @@
 // Why a file of its own: a rebuild maps it read-only and the index points
 // into the mapping, whose pages the page cache already holds, instead of
 // copying every descriptor out of SQLite's pages into fresh memory, which
-// this VM fills at 0.3-0.7 GB/s (README "Storage", "Figures").
+// this VM fills at 0.3-0.7 GB/s (storage/README.md, "Why the rebuild is that fast").
 //
 // How the two files stay consistent: the writer appends a group's
 // descriptors past the committed end, fdatasyncs the file, and only then
@@ -36,7 +36,7 @@
 #include <span>
 #include <string>
 
-#include "core/descriptor_arena.h"
+#include "core/places/descriptor_arena.h"
 #include "core/status.h"
 
 namespace placerec::storage {

@@ -1,5 +1,5 @@
 // The placerec SQLite schema and its migrations, keyed on PRAGMA
-// user_version (README "Storage" has the table of tables). Also the checks
+// user_version (storage/README.md has the table of tables). Also the checks
 // made on an existing file before anything writes to it.
 //
 //   Result<ExistingFile> file = InspectFile(path, IntegrityCheck::kQuick, busy_timeout_ms);
@@ -26,7 +26,7 @@ inline constexpr std::int32_t kApplicationId = 0x506c5263;
 // Page size of a new database. 32 KiB: most objects' descriptors (~60 x
 // 128 bytes) sit in their leaf page rather than in a chain of overflow
 // pages, and start-up walks 8 times fewer pages than with 4 KiB. Measured
-// at 10,000 scenes (README "Storage"): quick_check 0.6-0.9 s against 2.1 s
+// at 10,000 scenes (storage/README.md, "Choices measured"): quick_check 0.6-0.9 s against 2.1 s
 // with 4 KiB, Counts 0.1 s against 0.3 s, the same read time for the
 // rebuild, for 11% more bytes on disk; 64 KiB was no better than 32.
 inline constexpr int kPageSize = 32768;

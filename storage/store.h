@@ -24,9 +24,9 @@
 #include <string>
 #include <vector>
 
-#include "core/descriptor_arena.h"
-#include "core/place_database.h"
 #include "core/place_types.h"
+#include "core/places/descriptor_arena.h"
+#include "core/places/place_database.h"
 #include "core/status.h"
 
 namespace placerec {

@@ -24,6 +24,11 @@ target_include_directories(placerec_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(placerec_test_support PUBLIC placerec_core GTest::gtest)
 target_compile_options(placerec_test_support PRIVATE ${PLACEREC_WARNINGS})
 
+# The dependency direction of the modules, on every #include (layering_test.cmake).
+add_test(NAME layering_test COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -P
+         ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.cmake)
+set_tests_properties(layering_test PROPERTIES LABELS unit)
+
 add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(server)

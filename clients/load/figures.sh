@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The load figures of README.md ("Clients", "Load figures") on this machine:
+# The load figures of clients/README.md ("Load figures") on this machine:
 # the single-thread pipeline median (placerec-bench-pipeline), then
 # placerec-load against a fresh placerec-server with 2 workers per run, on
 # strecha-768/tour: 4 robots closed loop (window 1 and 2), open loop at 50% and

@@ -1,19 +1,19 @@
 # Benchmarks: run by hand, never by ctest (figures, not pass/fail).
 add_library(placerec_bench_support STATIC bench_support.cc)
 target_include_directories(placerec_bench_support PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(placerec_bench_support PUBLIC placerec_core)
+target_link_libraries(placerec_bench_support PUBLIC placerec_segmentation)
 target_compile_options(placerec_bench_support PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-bench-pipeline pipeline_bench.cc)
-target_link_libraries(placerec-bench-pipeline PRIVATE placerec_cli_support placerec_bench_support)
+target_link_libraries(placerec-bench-pipeline PRIVATE placerec_flags placerec_bench_support)
 target_compile_options(placerec-bench-pipeline PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-bench-scale scale_bench.cc)
-target_link_libraries(placerec-bench-scale PRIVATE placerec_cli_support placerec_bench_support)
+target_link_libraries(placerec-bench-scale PRIVATE placerec_places placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-scale PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-bench-matcher matcher_bench.cc)
-target_link_libraries(placerec-bench-matcher PRIVATE placerec_core placerec_bench_support CLI11::CLI11)
+target_link_libraries(placerec-bench-matcher PRIVATE placerec_places placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-matcher PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-bench-storage storage_bench.cc)

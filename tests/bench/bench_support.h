@@ -11,8 +11,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "core/pipeline.h"
 #include "core/scene.h"
+#include "core/segmentation/pipeline.h"
 #include "core/status.h"
 
 namespace placerec::bench {

@@ -7,7 +7,7 @@
 //
 // Every ordered pair of scenes (c, m) of a set is one candidate comparison.
 // For each, in turn and on the same thread: the old matcher (BFMatcher on
-// float copies, tests/core/object_matcher_reference.h), the new one-shot
+// float copies, tests/core/places/object_matcher_reference.h), the new one-shot
 // MatchSceneObjects, and SceneMatcher::Match with c prepared once (as
 // PlaceDatabase does for all of a frame's candidates); then the geometric
 // check step 5 runs on the match (RANSAC fundamental matrix, default
@@ -28,12 +28,12 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-#include "core/descriptor_distance.h"
-#include "core/object_matcher.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/descriptor_distance.h"
+#include "core/places/object_matcher.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "tests/bench/bench_support.h"
-#include "tests/core/object_matcher_reference.h"
+#include "tests/core/places/object_matcher_reference.h"
 
 namespace placerec {
 namespace {

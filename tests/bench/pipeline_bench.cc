@@ -25,15 +25,15 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "clients/pipeline_flags.h"
-#include "tests/bench/bench_support.h"
-#include "core/color.h"
-#include "core/jigsaw.h"
-#include "core/pipeline.h"
-#include "core/random_walker.h"
+#include "core/flags/pipeline_flags.h"
+#include "core/segmentation/color.h"
+#include "core/segmentation/jigsaw.h"
+#include "core/segmentation/pipeline.h"
+#include "core/segmentation/random_walker.h"
+#include "core/segmentation/sky_ground.h"
+#include "core/segmentation/superpixel_graph.h"
 #include "core/sift.h"
-#include "core/sky_ground.h"
-#include "core/superpixel_graph.h"
+#include "tests/bench/bench_support.h"
 
 namespace placerec {
 namespace {

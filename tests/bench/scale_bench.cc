@@ -41,14 +41,14 @@
 #include <opencv2/core.hpp>
 
 #include "core/image_decode.h"
-#include "core/landmark_index.h"
-#include "core/object_matcher.h"
-#include "core/pipeline.h"
-#include "tests/bench/bench_support.h"
-#include "core/place_database.h"
 #include "core/place_types.h"
+#include "core/places/landmark_index.h"
+#include "core/places/object_matcher.h"
+#include "core/places/place_database.h"
+#include "core/places/sift_database.h"
+#include "core/segmentation/pipeline.h"
 #include "core/sift.h"
-#include "core/sift_database.h"
+#include "tests/bench/bench_support.h"
 
 namespace placerec {
 namespace {

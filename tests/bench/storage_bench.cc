@@ -53,10 +53,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/descriptor_arena.h"
 #include "core/image_decode.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/descriptor_arena.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "storage/store.h"
 #include "tests/bench/bench_support.h"
 

@@ -45,6 +45,18 @@ TEST(CliErrorsTest, NothingListeningIsOneClearLineAndExitCode1) {
   EXPECT_EQ(load.exit_code, 1) << load.err;  // "frame.jpg" is no sequence file: it fails before connecting
 }
 
+TEST(CliErrorsTest, PlacerecServerIsTheDefaultServerAndServerOverridesIt) {
+  const std::string from_env = "127.0.0.1:" + std::to_string(UnusedPort());
+  const std::string from_flag = "127.0.0.1:" + std::to_string(UnusedPort());
+  const CliResult env = RunCli("placerec", {"stats", "--timeout", "5"}, {"PLACEREC_SERVER=" + from_env});
+  EXPECT_EQ(env.exit_code, 1) << env.err;
+  EXPECT_NE(env.err.find("cannot reach server " + from_env + ": "), std::string::npos) << env.err;
+  const CliResult flag =
+      RunCli("placerec", {"stats", "--timeout", "5", "--server", from_flag}, {"PLACEREC_SERVER=" + from_env});
+  EXPECT_EQ(flag.exit_code, 1) << flag.err;
+  EXPECT_NE(flag.err.find("cannot reach server " + from_flag + ": "), std::string::npos) << flag.err;
+}
+
 TEST(CliErrorsTest, AWrongCommandLineIsExitCode2) {
   const ScratchDir dir;
   const fs::path file = dir.path() / "file.txt";

@@ -1,18 +1,11 @@
+# core/'s basics here; the two halves of the method in segmentation/ and places/.
 placerec_add_test(image_decode_test SOURCES image_decode_test.cc)
-placerec_add_test(random_walker_test SOURCES dirichlet_solver_test.cc random_walker_test.cc)
-placerec_add_test(equations_test SOURCES equations_test.cc)
-placerec_add_test(jigsaw_test SOURCES jigsaw_test.cc)
-placerec_add_test(range_tree_test SOURCES range_tree_test.cc)
-placerec_add_test(descriptor_arena_test SOURCES descriptor_arena_test.cc)
-placerec_add_test(min_hash_test SOURCES min_hash_test.cc)
-placerec_add_test(descriptor_codes_test SOURCES descriptor_codes_test.cc)
 placerec_add_test(opencv_threads_test SOURCES opencv_threads_test.cc)
-placerec_add_test(superpixels_test SOURCES superpixels_test.cc)
-placerec_add_test(pipeline_test SOURCES pipeline_test.cc LABEL data)
-placerec_add_test(sift_database_test SOURCES sift_database_test.cc LABEL data)
 placerec_add_test(sequence_test SOURCES sequence_test.cc)
 placerec_add_test(evaluation_test SOURCES evaluation_test.cc LABEL data)
-placerec_add_test(place_database_test SOURCES place_database_test.cc)
-placerec_add_test(loop_closing_test SOURCES loop_closing_test.cc LABEL data)
-placerec_add_test(object_matcher_test SOURCES object_matcher_test.cc)
-placerec_add_test(object_matcher_data_test SOURCES object_matcher_data_test.cc LABEL data)
+# Both halves on a shared sequence: castle-P30's loop closed, fountain-P11 without a false one.
+placerec_add_test(loop_closing_test SOURCES loop_closing_test.cc LABEL data
+  LIBS placerec_segmentation placerec_places)
+
+add_subdirectory(segmentation)
+add_subdirectory(places)

@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "core/evaluation.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "core/sequence.h"
 #include "tests/test_data.h"
 

@@ -1,4 +1,4 @@
-# Fuzz targets (README "Security and reliability"). Each target's
+# Fuzz targets (tests/README.md "Fuzzing"). Each target's
 # LLVMFuzzerTestOneInput is built
 #  - always, with replay_main.cc, as fuzz_replay_<name>: ctest runs it over
 #    corpus/<name>/ (label "fuzz"), so the seeds and every crash input found
@@ -28,7 +28,7 @@ function(placerec_add_fuzz_target name source)
 endfunction()
 
 placerec_add_fuzz_target(image_decode image_decode_fuzz.cc placerec_core)
-placerec_add_fuzz_target(pipeline pipeline_fuzz.cc placerec_core)
+placerec_add_fuzz_target(pipeline pipeline_fuzz.cc placerec_segmentation)
 placerec_add_fuzz_target(sequence sequence_fuzz.cc placerec_core)
 placerec_add_fuzz_target(request_validation request_validation_fuzz.cc placerec_server_lib)
 placerec_add_fuzz_target(token_file token_file_fuzz.cc placerec_server_lib)

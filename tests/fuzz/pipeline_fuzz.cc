@@ -1,4 +1,4 @@
-// The whole pipeline (core/pipeline.h Describe) on images of any size within
+// The whole pipeline (core/segmentation/pipeline.h Describe) on images of any size within
 // 16..256 per side and any content: the first two bytes give the width and
 // height, the rest are the BGR pixels (repeated when too few, zero when none).
 // Every such image is valid input, so Describe must succeed, and its counts
@@ -9,7 +9,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "core/pipeline.h"
+#include "core/segmentation/pipeline.h"
 #include "tests/fuzz/fuzz_check.h"
 
 namespace {

@@ -3,7 +3,8 @@ target_link_libraries(placerec_server_test_support PUBLIC placerec_test_support 
 target_compile_options(placerec_server_test_support PRIVATE ${PLACEREC_WARNINGS})
 
 # Real placerec-server processes on 127.0.0.1 (tests/server_process.h).
-placerec_add_test(service_test SOURCES service_test.cc LABEL server LIBS placerec_server_test_support)
+placerec_add_test(service_test SOURCES service_test.cc LABEL server
+  LIBS placerec_server_test_support placerec_segmentation placerec_places)
 placerec_add_test(restart_test SOURCES restart_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(bad_input_test SOURCES bad_input_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS placerec_server_test_support)
@@ -19,7 +20,8 @@ placerec_add_test(security_test SOURCES security_test.cc LABEL server
   LIBS placerec_server_test_support placerec_server_lib placerec_health_proto)
 add_dependencies(security_test placerec-server)
 # Issue 7's kill test: SIGKILL and restart 20 times while robots stream.
-placerec_add_test(kill_test SOURCES kill_test.cc LABEL server LIBS placerec_server_test_support)
+placerec_add_test(kill_test SOURCES kill_test.cc LABEL server
+  LIBS placerec_server_test_support placerec_segmentation placerec_places)
 add_dependencies(kill_test placerec-server)
 placerec_add_test(observability_test SOURCES observability_test.cc LABEL server
   LIBS placerec_server_test_support placerec_health_proto)

@@ -15,8 +15,8 @@
 #include <set>
 #include <thread>
 
-#include "core/pipeline.h"
-#include "core/place_database.h"
+#include "core/places/place_database.h"
+#include "core/segmentation/pipeline.h"
 #include "tests/server/server_test_support.h"
 #include "tests/test_data.h"
 

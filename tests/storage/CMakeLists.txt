@@ -2,7 +2,7 @@
 # part of the default run). The crash test runs placerec-store-crash-child
 # and kills it.
 add_library(placerec_storage_test_support STATIC store_test_support.cc)
-target_link_libraries(placerec_storage_test_support PUBLIC placerec_test_support placerec_storage)
+target_link_libraries(placerec_storage_test_support PUBLIC placerec_test_support placerec_storage placerec_segmentation)
 target_compile_options(placerec_storage_test_support PRIVATE ${PLACEREC_WARNINGS})
 
 add_executable(placerec-store-crash-child store_crash_child.cc)

@@ -20,7 +20,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "storage/store.h"
 #include "tests/storage/store_test_support.h"
 #include "tests/test_data.h"

@@ -13,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "storage/descriptor_file.h"
 #include "storage/schema.h"
 #include "storage/sqlite_handle.h"

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/pipeline.h"
+#include "core/segmentation/pipeline.h"
 #include "tests/test_data.h"
 
 namespace placerec::testing {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "core/scene.h"
 #include "storage/store.h"
 

@@ -1,0 +1,45 @@
+#include "core/flags/database_flags.h"
+
+namespace placerec::cli {
+
+void DatabaseFlags::Register(CLI::App& command) {
+  PlaceDatabaseOptions& o = options;
+  command.add_option("--min-gap", o.min_time_gap_s,
+                     "seconds between a robot's own frames for a loop, in the database and in scoring")
+      ->capture_default_str();
+  command.add_option("--ratio", o.matching.ratio, "Lowe's ratio test")->capture_default_str();
+  command.add_option("--max-distance", o.matching.max_distance,
+                     "largest descriptor distance of a correspondence (0: none)")
+      ->capture_default_str();
+  command.add_flag("--mutual", o.matching.mutual, "mutual nearest neighbours only");
+  command.add_option("--min-correspondences", o.matching.min_correspondences,
+                     "fewest correspondences for two objects to match")
+      ->capture_default_str();
+  command.add_option("--min-object-fraction", o.matching.min_fraction,
+                     "fewest correspondences as a fraction of the smaller object")
+      ->capture_default_str();
+  command.add_option("--recent-frames", o.recent_frames,
+                     "a robot's recent frames an index object must be re-observed in")
+      ->capture_default_str();
+  command.add_option("--min-matched-fraction", o.min_matched_fraction,
+                     "step 5: fraction of O_c matched in O_m for a loop")
+      ->capture_default_str();
+  command.add_option("--min-count-ratio", o.min_object_count_ratio,
+                     "step 5: min(|O_c|,|O_m|)/max(|O_c|,|O_m|) at least this")
+      ->capture_default_str();
+  command.add_option("--max-candidates", o.max_candidates, "step 5: candidate scenes compared per frame")
+      ->capture_default_str();
+  command.add_option("--count-window", o.index.count_window,
+                     "range-tree window: +-this fraction of the SIFT count")
+      ->capture_default_str();
+  command.add_flag("--exhaustive", o.index.exhaustive,
+                   "verify every landmark of the count window (no sketch filter)");
+  command.add_flag("--probe-all,!--probe-index-only", o.probe_with_all_objects,
+                   "search the range tree with every salient object, not only the index objects");
+  command.add_flag("--geometry,!--no-geometry", o.geometry.enabled,
+                   "confirm loops with a RANSAC fundamental matrix");
+  command.add_option("--min-inliers", o.geometry.min_inliers, "geometric check: fewest RANSAC inliers")
+      ->capture_default_str();
+}
+
+}  // namespace placerec::cli

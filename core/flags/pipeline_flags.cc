@@ -1,0 +1,40 @@
+#include "core/flags/pipeline_flags.h"
+
+namespace placerec::cli {
+
+void PipelineFlags::Register(CLI::App& command) {
+  command.add_option("--rw-mode", random_walk_mode,
+                     "random-walk graph: superpixel (default) or pixel (the pixel lattice)")
+      ->check(CLI::IsMember({"superpixel", "pixel"}));
+  command.add_option("--superpixels", superpixel_method,
+                     "superpixel method: fh (Felzenszwalb-Huttenlocher, default), fh-opencv "
+                     "(OpenCV ximgproc's implementation of it) or slic")
+      ->check(CLI::IsMember({"fh", "fh-opencv", "slic"}));
+  command.add_option("--working-side", options.working_max_side,
+                     "longer side of the working image for superpixels and random walks")
+      ->capture_default_str();
+  command.add_option("--fh-k", options.superpixels.fh_k, "Felzenszwalb-Huttenlocher scale k")
+      ->capture_default_str();
+  command.add_option("--fh-min-size", options.superpixels.fh_min_size,
+                     "Felzenszwalb-Huttenlocher minimum component size (working pixels)")
+      ->capture_default_str();
+  command.add_option("--alpha", options.sky_ground.alpha, "alpha of eq. (1)")->capture_default_str();
+  command.add_option("--beta", options.saliency.beta, "beta of eq. (3)")->capture_default_str();
+  command.add_option("--saliency-threshold", options.saliency.threshold,
+                     "eq. (3) threshold for a salient object")
+      ->capture_default_str();
+  command.add_option("--rw-beta", options.random_walk.beta,
+                     "random-walk edge weight exp(-beta * D_cyl^2)")
+      ->capture_default_str();
+}
+
+Status PipelineFlags::Resolve() {
+  options.random_walk.mode = random_walk_mode == "pixel" ? RandomWalkGraphMode::kPixelLattice
+                                                         : RandomWalkGraphMode::kSuperpixelGraph;
+  options.superpixels.method = superpixel_method == "slic"        ? SuperpixelMethod::kSlic
+                               : superpixel_method == "fh-opencv" ? SuperpixelMethod::kFelzenszwalbOpenCv
+                                                                  : SuperpixelMethod::kFelzenszwalb;
+  return options.Validate();
+}
+
+}  // namespace placerec::cli

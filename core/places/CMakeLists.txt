@@ -1,0 +1,14 @@
+# Section III of the paper: the range tree of landmarks, object matching, the
+# place database and its loop decision, and the full-SIFT baseline.
+add_library(placerec_places
+  descriptor_arena.cc
+  descriptor_distance.cc
+  object_matcher.cc
+  min_hash.cc
+  descriptor_codes.cc
+  landmark_index.cc
+  place_database.cc
+  sift_database.cc
+)
+target_link_libraries(placerec_places PUBLIC placerec_core)
+target_compile_options(placerec_places PRIVATE ${PLACEREC_WARNINGS})

@@ -1,0 +1,109 @@
+#include "core/places/descriptor_arena.h"
+
+#include <sys/mman.h>
+
+#include <cstdint>
+#include <new>
+#include <utility>
+
+namespace placerec {
+namespace {
+
+constexpr std::size_t kHugePage = std::size_t{2} << 20;  // x86-64's transparent huge page
+constexpr std::size_t kAlignment = 64;                   // a cache line: rows are read with vector loads
+
+std::size_t RoundUp(std::size_t n, std::size_t to) { return (n + to - 1) / to * to; }
+
+}  // namespace
+
+DescriptorArena::Chunk::Chunk(std::size_t bytes, bool huge_pages) : size_(RoundUp(bytes, kHugePage)) {
+  // Map one huge page more than asked and trim both ends, so that the chunk
+  // starts on a 2 MB boundary whatever address the kernel picks.
+  const std::size_t mapped = size_ + kHugePage;
+  void* base = mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (base == MAP_FAILED) throw std::bad_alloc();
+  const auto start = reinterpret_cast<std::uintptr_t>(base);
+  const std::uintptr_t aligned = RoundUp(start, kHugePage);
+  if (aligned > start) munmap(base, aligned - start);
+  const std::size_t tail = mapped - (aligned - start) - size_;
+  if (tail > 0) munmap(reinterpret_cast<void*>(aligned + size_), tail);
+  data_ = reinterpret_cast<unsigned char*>(aligned);
+#ifdef MADV_HUGEPAGE
+  // Advice only: where huge pages are off, the chunk fills page by page.
+  if (huge_pages) madvise(data_, size_, MADV_HUGEPAGE);
+#else
+  (void)huge_pages;
+#endif
+}
+
+DescriptorArena::Chunk::~Chunk() {
+  if (data_ != nullptr) munmap(data_, size_);
+}
+
+DescriptorArena::Chunk::Chunk(Chunk&& other) noexcept
+    : data_(std::exchange(other.data_, nullptr)), size_(std::exchange(other.size_, 0)) {}
+
+DescriptorArena::DescriptorArena(const DescriptorArenaOptions& options) : options_(options) {}
+
+DescriptorArena::~DescriptorArena() = default;
+
+unsigned char* DescriptorArena::Allocate(std::size_t bytes) {
+  const std::size_t padded = RoundUp(bytes, kAlignment);
+  used_bytes_ += padded;
+  if (padded > options_.chunk_bytes) {
+    // Apart from the chunk being filled, whose rest is still used.
+    const Chunk& chunk = oversized_.emplace_back(padded, options_.huge_pages);
+    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
+    return chunk.data();
+  }
+  if (chunks_.empty() || used_in_last_ + padded > chunks_.back().size()) {
+    const Chunk& chunk = chunks_.emplace_back(options_.chunk_bytes, options_.huge_pages);
+    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
+    used_in_last_ = 0;
+  }
+  unsigned char* at = chunks_.back().data() + used_in_last_;
+  used_in_last_ += padded;
+  return at;
+}
+
+cv::Mat DescriptorArena::Copy(const cv::Mat& source) {
+  if (source.empty()) return cv::Mat(source.rows, source.cols, source.type());
+  const std::size_t row_bytes = static_cast<std::size_t>(source.cols) * source.elemSize();
+  unsigned char* data = nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    data = Allocate(row_bytes * static_cast<std::size_t>(source.rows));
+  }
+  cv::Mat copy(source.rows, source.cols, source.type(), data);
+  source.copyTo(copy);  // into the given buffer: the sizes and type match, so copyTo does not reallocate
+  return copy;
+}
+
+void DescriptorArena::Adopt(ExternalDescriptorMemory memory) {
+  if (memory.data == nullptr || memory.bytes == 0) return;
+  std::lock_guard lock(mutex_);
+  chunk_ends_.emplace(memory.data + memory.bytes, memory.data);
+  adopted_.push_back(std::move(memory.owner));
+}
+
+bool DescriptorArena::Holds(const cv::Mat& m) const {
+  if (m.empty()) return false;
+  std::lock_guard lock(mutex_);
+  auto after = chunk_ends_.upper_bound(m.data);  // the first chunk ending beyond the data
+  return after != chunk_ends_.end() && m.data >= after->second;
+}
+
+std::size_t DescriptorArena::mapped_bytes() const {
+  std::lock_guard lock(mutex_);
+  std::size_t bytes = 0;
+  for (const Chunk& chunk : chunks_) bytes += chunk.size();
+  for (const Chunk& chunk : oversized_) bytes += chunk.size();
+  return bytes;
+}
+
+std::size_t DescriptorArena::used_bytes() const {
+  std::lock_guard lock(mutex_);
+  return used_bytes_;
+}
+
+}  // namespace placerec

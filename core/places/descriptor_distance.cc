@@ -1,0 +1,293 @@
+#include "core/places/descriptor_distance.h"
+
+#include <algorithm>
+#include <cstring>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define PLACEREC_X86 1
+#endif
+
+namespace placerec {
+namespace {
+
+constexpr int kTile = DescriptorRows::kRowPadding;  // query rows per kernel call
+
+// Squared distances of kTile query rows (consecutive, padded) to every
+// padded train row: out[r * train_rows + j]. 16-bit products summed in
+// 32 bits are exact (at most 128 * 255^2).
+using SquaredDistancesFn = void (*)(const std::int16_t* query, const std::int32_t* query_norms,
+                                    const std::int16_t* train, const std::int32_t* train_norms,
+                                    int train_rows, std::int32_t* out);
+
+// The baseline: GCC vectorises the inner dot product into 16-bit
+// multiply-adds (pmaddwd) for any x86-64, and plainly elsewhere.
+void SquaredDistancesPortable(const std::int16_t* query, const std::int32_t* query_norms,
+                              const std::int16_t* train, const std::int32_t* train_norms, int train_rows,
+                              std::int32_t* out) {
+  for (int j = 0; j < train_rows; ++j) {
+    const std::int16_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    for (int r = 0; r < kTile; ++r) {
+      const std::int16_t* q = query + r * kDescriptorLength;
+      std::int32_t dot = 0;
+      for (int k = 0; k < kDescriptorLength; ++k) dot += q[k] * t[k];
+      out[static_cast<std::ptrdiff_t>(r) * train_rows + j] = query_norms[r] + train_norms[j] - 2 * dot;
+    }
+  }
+}
+
+#if PLACEREC_X86
+// Eight 8-lane sums at once: result lane i = the sum of v[i]'s lanes.
+__attribute__((target("avx2"))) __m256i HorizontalSums8(const __m256i v[8]) {
+  const __m256i s01 = _mm256_hadd_epi32(v[0], v[1]);
+  const __m256i s23 = _mm256_hadd_epi32(v[2], v[3]);
+  const __m256i s45 = _mm256_hadd_epi32(v[4], v[5]);
+  const __m256i s67 = _mm256_hadd_epi32(v[6], v[7]);
+  const __m256i s0123 = _mm256_hadd_epi32(s01, s23);
+  const __m256i s4567 = _mm256_hadd_epi32(s45, s67);
+  return _mm256_add_epi32(_mm256_permute2x128_si256(s0123, s4567, 0x20),
+                          _mm256_permute2x128_si256(s0123, s4567, 0x31));
+}
+
+__attribute__((target("avx2"))) inline __m256i Load16(const std::int16_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+// The dot products of four query rows with two train rows, lane 2r + c for
+// query row r and train row c. A 4 x 2 register tile, 16 values a step, so
+// every loaded vector feeds two or four multiply-adds. Named accumulators:
+// an array of them, fully unrolled, made GCC spill every product.
+__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::int16_t* query,
+                                                                          const std::int16_t* t0,
+                                                                          const std::int16_t* t1) {
+  constexpr int kStep = 16;
+  const std::int16_t* q0 = query;
+  const std::int16_t* q1 = query + kDescriptorLength;
+  const std::int16_t* q2 = query + 2 * kDescriptorLength;
+  const std::int16_t* q3 = query + 3 * kDescriptorLength;
+  __m256i a00 = _mm256_setzero_si256(), a01 = a00, a10 = a00, a11 = a00;
+  __m256i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
+#pragma GCC unroll 2
+  for (int k = 0; k < kDescriptorLength; k += kStep) {
+    const __m256i b0 = Load16(t0 + k);
+    const __m256i b1 = Load16(t1 + k);
+    __m256i a = Load16(q0 + k);
+    a00 = _mm256_add_epi32(a00, _mm256_madd_epi16(a, b0));
+    a01 = _mm256_add_epi32(a01, _mm256_madd_epi16(a, b1));
+    a = Load16(q1 + k);
+    a10 = _mm256_add_epi32(a10, _mm256_madd_epi16(a, b0));
+    a11 = _mm256_add_epi32(a11, _mm256_madd_epi16(a, b1));
+    a = Load16(q2 + k);
+    a20 = _mm256_add_epi32(a20, _mm256_madd_epi16(a, b0));
+    a21 = _mm256_add_epi32(a21, _mm256_madd_epi16(a, b1));
+    a = Load16(q3 + k);
+    a30 = _mm256_add_epi32(a30, _mm256_madd_epi16(a, b0));
+    a31 = _mm256_add_epi32(a31, _mm256_madd_epi16(a, b1));
+  }
+  const __m256i acc[8] = {a00, a01, a10, a11, a20, a21, a30, a31};
+  return HorizontalSums8(acc);
+}
+
+__attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* query,
+                                                           const std::int32_t* query_norms,
+                                                           const std::int16_t* train,
+                                                           const std::int32_t* train_norms, int train_rows,
+                                                           std::int32_t* out) {
+  for (int j = 0; j < train_rows; j += 2) {
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    alignas(32) std::int32_t dots[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(dots), Dots4x2Avx2(query, t0, t0 + kDescriptorLength));
+    for (int r = 0; r < kTile; ++r) {
+      std::int32_t* row_out = out + static_cast<std::ptrdiff_t>(r) * train_rows + j;
+      row_out[0] = query_norms[r] + train_norms[j] - 2 * dots[2 * r];
+      row_out[1] = query_norms[r] + train_norms[j + 1] - 2 * dots[2 * r + 1];
+    }
+  }
+}
+
+// The two nearest of the first `pairs` * 2 train rows for four query rows,
+// kept in the vector lanes as the distances come (lane 2r + c follows query
+// row r over the train rows of parity c, so each lane sees its rows in
+// increasing order and strict comparisons keep the lower row on ties); then
+// the two parities of each query row merged. Saves the scan over a stored
+// distance row, a quarter of the time.
+__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* query, const std::int32_t* query_norms,
+                                                     const std::int16_t* train, const std::int32_t* train_norms,
+                                                     int pairs, NearestTwo* out) {
+  const __m256i query_norm = _mm256_setr_epi32(query_norms[0], query_norms[0], query_norms[1], query_norms[1],
+                                               query_norms[2], query_norms[2], query_norms[3], query_norms[3]);
+  __m256i best = _mm256_set1_epi32(NearestTwo::kNone);
+  __m256i second = best;
+  __m256i best_row = _mm256_set1_epi32(-1);
+  __m256i row = _mm256_setr_epi32(0, 1, 0, 1, 0, 1, 0, 1);
+  const __m256i two = _mm256_set1_epi32(2);
+  for (int p = 0; p < pairs; ++p) {
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    const __m256i dots = Dots4x2Avx2(query, t0, t0 + kDescriptorLength);
+    std::int64_t norm_pair;  // train_norms[2p], train_norms[2p + 1]
+    std::memcpy(&norm_pair, train_norms + 2 * p, sizeof(norm_pair));
+    const __m256i squared = _mm256_sub_epi32(_mm256_add_epi32(query_norm, _mm256_set1_epi64x(norm_pair)),
+                                             _mm256_slli_epi32(dots, 1));
+    const __m256i closer = _mm256_cmpgt_epi32(best, squared);
+    second = _mm256_min_epi32(second, _mm256_max_epi32(best, squared));
+    best = _mm256_min_epi32(best, squared);
+    best_row = _mm256_blendv_epi8(best_row, row, closer);
+    row = _mm256_add_epi32(row, two);
+  }
+  alignas(32) std::int32_t b[8], s[8], i[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(b), best);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s), second);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(i), best_row);
+  for (int r = 0; r < kTile; ++r) {
+    const int even = 2 * r, odd = 2 * r + 1;
+    const bool even_wins = b[even] < b[odd] || (b[even] == b[odd] && i[even] < i[odd]);
+    NearestTwo& n = out[r];
+    n.nearest = even_wins ? i[even] : i[odd];
+    n.nearest_squared = std::min(b[even], b[odd]);
+    n.second_squared = std::min({std::max(b[even], b[odd]), s[even], s[odd]});
+  }
+}
+#endif
+
+SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
+#if PLACEREC_X86
+  if (kernel == DistanceKernel::kAvx2) return SquaredDistancesAvx2;
+#endif
+  return SquaredDistancesPortable;
+}
+
+// Strictly closer replaces, as OpenCV's batchDistance keeps its k nearest:
+// among equal distances the lower train row stays first.
+void Offer(NearestTwo& n, int train_row, std::int32_t squared) {
+  if (squared < n.nearest_squared) {
+    n.second_squared = n.nearest_squared;
+    n.nearest_squared = squared;
+    n.nearest = train_row;
+  } else if (squared < n.second_squared) {
+    n.second_squared = squared;
+  }
+}
+
+}  // namespace
+
+void DescriptorRows::Append(const cv::Mat& descriptors) {
+  CV_Assert(descriptors.empty() || (descriptors.type() == CV_8U && descriptors.cols == kDescriptorLength));
+  if (descriptors.rows == 0) return;
+  const int rows = rows_ + descriptors.rows;
+  const int padded = (rows + kRowPadding - 1) / kRowPadding * kRowPadding;
+  values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
+  squared_norms_.resize(static_cast<std::size_t>(padded), 0);
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const std::uint8_t* src = descriptors.ptr<std::uint8_t>(r);
+    std::int16_t* dst = values_.data() + static_cast<std::size_t>(rows_ + r) * kDescriptorLength;
+    std::int32_t norm = 0;
+    for (int k = 0; k < kDescriptorLength; ++k) {
+      dst[k] = src[k];
+      norm += src[k] * src[k];
+    }
+    squared_norms_[static_cast<std::size_t>(rows_ + r)] = norm;
+  }
+  rows_ = rows;
+}
+
+bool KernelSupported(DistanceKernel kernel) {
+  switch (kernel) {
+    case DistanceKernel::kPortable:
+      return true;
+    case DistanceKernel::kAvx2:
+#if PLACEREC_X86
+      return __builtin_cpu_supports("avx2");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+DistanceKernel BestDistanceKernel() {
+  // Thread-safe static initialisation: the CPU is asked once.
+  static const DistanceKernel best =
+      KernelSupported(DistanceKernel::kAvx2) ? DistanceKernel::kAvx2 : DistanceKernel::kPortable;
+  return best;
+}
+
+const char* KernelName(DistanceKernel kernel) {
+  switch (kernel) {
+    case DistanceKernel::kPortable:
+      return "portable";
+    case DistanceKernel::kAvx2:
+      return "avx2";
+  }
+  return "?";
+}
+
+namespace {
+
+// Any kernel: a row of squared distances per query row, scanned.
+void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
+                      std::span<NearestTwo> out, std::span<int> nearest_query_of_train) {
+  const bool want_back = !nearest_query_of_train.empty();
+  std::vector<std::int32_t> back_squared(want_back ? static_cast<std::size_t>(train.rows()) : 0, NearestTwo::kNone);
+  const int train_padded = train.padded_rows();
+  std::vector<std::int32_t> tile(static_cast<std::size_t>(kTile) * static_cast<std::size_t>(train_padded));
+  const SquaredDistancesFn squared_distances = KernelFunction(kernel);
+  for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
+    squared_distances(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), train_padded,
+                      tile.data());
+    const int tile_rows = std::min(kTile, query.rows() - q0);
+    for (int r = 0; r < tile_rows; ++r) {
+      const std::int32_t* squared = tile.data() + static_cast<std::ptrdiff_t>(r) * train_padded;
+      NearestTwo n;  // a local, so that the compiler keeps it in registers
+      for (int j = 0; j < train.rows(); ++j) Offer(n, j, squared[j]);
+      out[static_cast<std::size_t>(q0 + r)] = n;
+      if (!want_back) continue;
+      for (int j = 0; j < train.rows(); ++j) {
+        if (squared[j] < back_squared[static_cast<std::size_t>(j)]) {
+          back_squared[static_cast<std::size_t>(j)] = squared[j];
+          nearest_query_of_train[static_cast<std::size_t>(j)] = q0 + r;
+        }
+      }
+    }
+  }
+}
+
+#if PLACEREC_X86
+// AVX2 without the back direction: the neighbours kept in registers.
+void NearestTwoInRegisters(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out) {
+  const int pairs = train.rows() / 2;
+  const int last = train.rows() - 1;  // the odd row out, if any
+  for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
+    NearestTwo tile[kTile];
+    NearestTwoAvx2(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), pairs, tile);
+    if (train.rows() % 2 == 1) {
+      std::int32_t squared[kTile];
+      SquaredDistancesPortable(query.row(q0), query.squared_norms() + q0, train.row(last),
+                               train.squared_norms() + last, 1, squared);
+      for (int r = 0; r < kTile; ++r) Offer(tile[r], last, squared[r]);
+    }
+    const int tile_rows = std::min(kTile, query.rows() - q0);
+    std::copy(tile, tile + tile_rows, out.begin() + q0);
+  }
+}
+#endif
+
+}  // namespace
+
+void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out,
+                    std::span<int> nearest_query_of_train, DistanceKernel kernel) {
+  CV_Assert(KernelSupported(kernel));
+  CV_Assert(static_cast<int>(out.size()) == query.rows());
+  CV_Assert(nearest_query_of_train.empty() || static_cast<int>(nearest_query_of_train.size()) == train.rows());
+  std::fill(out.begin(), out.end(), NearestTwo{});
+  std::fill(nearest_query_of_train.begin(), nearest_query_of_train.end(), -1);
+  if (query.rows() == 0 || train.rows() == 0) return;
+#if PLACEREC_X86
+  if (kernel == DistanceKernel::kAvx2 && nearest_query_of_train.empty()) {
+    NearestTwoInRegisters(query, train, out);
+    return;
+  }
+#endif
+  ScanDistanceRows(query, train, kernel, out, nearest_query_of_train);
+}
+
+}  // namespace placerec

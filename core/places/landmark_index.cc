@@ -1,0 +1,138 @@
+#include "core/places/landmark_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace placerec {
+namespace {
+
+// The SIFT-count window of Fig. 2: [n(1 - w), n(1 + w)].
+std::pair<int, int> CountWindow(int n, double w) {
+  return {static_cast<int>(std::ceil(n * (1.0 - w) - 1e-9)),
+          static_cast<int>(std::floor(n * (1.0 + w) + 1e-9))};
+}
+
+}  // namespace
+
+Status LandmarkIndexOptions::Validate() const {
+  if (count_window < 0.0 || count_window >= 1.0) {
+    return InvalidArgumentError("count_window must be in [0, 1)");
+  }
+  if (codes_per_descriptor < 1 || codes_per_descriptor > 16) {
+    return InvalidArgumentError("codes_per_descriptor must be in [1, 16]");
+  }
+  if (code_bits < 4 || code_bits > 24) return InvalidArgumentError("code_bits must be in [4, 24]");
+  if (min_equal_entries < 1 || min_equal_entries > 32) {
+    return InvalidArgumentError("min_equal_entries must be in [1, 32]");
+  }
+  if (max_verified < 1) return InvalidArgumentError("max_verified must be >= 1");
+  return Status::Ok();
+}
+
+LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options)
+    : options_(options), coder_(options.codes_per_descriptor, options.code_bits) {
+  // Fixed seed: the sketches, and so the answers, are the same in every
+  // process, which the rebuild from storage relies on.
+  std::mt19937_64 rng64(20091);
+  for (std::uint64_t& m : sketch_multipliers_) m = rng64();
+}
+
+LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
+  // The (code slot, code) values of all descriptors.
+  std::vector<std::uint32_t> codes;
+  coder_.Append(descriptors, codes);
+  return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
+}
+
+void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, SceneId scene) {
+  if (slot_of_.count(id) != 0) return;
+  const std::uint32_t slot = static_cast<std::uint32_t>(landmarks_.size());
+  Landmark& landmark = landmarks_.emplace_back();
+  landmark.id = id;
+  // The descriptor matrix shares its bytes with the stored scene; the
+  // keypoints are left out: matching a landmark reads descriptors only.
+  landmark.object.descriptors = object.descriptors;
+  landmark.scenes = {scene};
+  slot_of_.emplace(id, slot);
+  tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});
+}
+
+void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
+  const auto it = slot_of_.find(id);
+  if (it == slot_of_.end()) return;
+  std::vector<SceneId>& scenes = landmarks_[it->second].scenes;
+  const auto pos = std::lower_bound(scenes.begin(), scenes.end(), scene);
+  if (pos == scenes.end() || *pos != scene) scenes.insert(pos, scene);
+}
+
+// The landmarks of the window [lo, hi] worth verifying: most equal sketch
+// entries first, at least min_equal_entries, at most max_verified (every
+// one of the window when exhaustive).
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi) const {
+  std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
+  long in_window = 0;
+  tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
+    in_window += static_cast<long>(entries.size());
+    for (const TreeEntry& entry : entries) {
+      if (options_.exhaustive) {
+        scored.push_back({0, entry.slot});
+        continue;
+      }
+      int equal = 0;
+      for (std::size_t k = 0; k < query.size(); ++k) equal += entry.sketch[k] == query[k];
+      if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
+    }
+  });
+  window_objects_ += in_window;
+  if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
+    std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
+                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    scored.resize(static_cast<std::size_t>(options_.max_verified));
+  }
+  std::vector<std::uint32_t> slots;
+  slots.reserve(scored.size());
+  for (const auto& [equal, slot] : scored) slots.push_back(slot);
+  return slots;
+}
+
+std::optional<LandmarkMatch> LandmarkIndex::FindBest(const StoredObject& query,
+                                                     const ObjectMatchOptions& matching) const {
+  ++queries_;
+  if (query.sift_count() == 0) return std::nullopt;
+  const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi);
+  verified_ += static_cast<long>(shortlist.size());
+  std::optional<LandmarkMatch> best;
+  for (const std::uint32_t slot : shortlist) {
+    const Landmark& landmark = landmarks_[slot];
+    const int n = ObjectCorrespondences(query, landmark.object, matching);
+    if (n == 0) continue;
+    if (!best || n > best->correspondences || (n == best->correspondences && landmark.id < best->id)) {
+      best = LandmarkMatch{landmark.id, n};
+    }
+  }
+  return best;
+}
+
+const std::vector<SceneId>& LandmarkIndex::ScenesOf(const LandmarkId& id) const {
+  static const std::vector<SceneId> kNone;
+  const auto it = slot_of_.find(id);
+  return it == slot_of_.end() ? kNone : landmarks_[it->second].scenes;
+}
+
+std::size_t LandmarkIndex::memory_bytes() const {
+  std::size_t bytes = landmarks_.capacity() * sizeof(Landmark);
+  for (const Landmark& l : landmarks_) {
+    // The descriptors are shared with the stored scene and counted there.
+    bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
+  }
+  return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
+         tree_.size() * sizeof(TreeEntry) * 2;
+}
+
+LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {
+  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load()};
+}
+
+}  // namespace placerec

@@ -1,0 +1,132 @@
+// The range tree of index objects (Section III.B, Fig. 2), with a compact
+// signature per landmark so that a query does not compare its descriptors
+// with every object of the SIFT-count window.
+//
+//   LandmarkIndex index(options);
+//   index.Insert(id, object, scene);                         // a new landmark
+//   std::optional<LandmarkMatch> m = index.FindBest(query, matching);
+//   index.AddScene(m->id, scene);                            // "s = s u c"
+//
+// Each landmark keeps the descriptors of the object that founded it and the
+// scenes it was seen in. The range tree is keyed by the SIFT count: "for a
+// query object containing 30 SIFT features, most likely the matching object
+// will be among those objects that contain 20~40 SIFT features".
+//
+// Inside the window, each landmark is first judged by a 64-byte signature: a
+// MinHash sketch of the set of short binary codes of its descriptors (each
+// code bit compares two of the 128 SIFT bins, the same pairs for every
+// descriptor, so descriptors that match mostly share their codes). Two
+// objects with many corresponding descriptors share many codes, and the
+// fraction of equal sketch entries estimates that overlap (the Jaccard
+// index); unrelated objects share almost none. Comparing two sketches costs
+// a few nanoseconds against ~20 microseconds for matching descriptors, and
+// only the landmarks with the most equal entries are then verified with the
+// ratio test. Thread-compatible: the caller serialises writers.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "core/place_types.h"
+#include "core/places/descriptor_codes.h"
+#include "core/places/min_hash.h"
+#include "core/places/object_matcher.h"
+#include "core/places/range_tree.h"
+#include "core/status.h"
+
+namespace placerec {
+
+struct LandmarkIndexOptions {
+  // The window is +-this fraction of the query's SIFT count. The paper's
+  // example, 30 features -> 20..40, is 1/3; our objects' counts vary more
+  // between views (segmentation boundaries move), and at 1/3 castle-P30's
+  // loop (frames 28-29 back to 1-2) is not found. 0.7 closes it and gives
+  // the best recall on tour with no false loop (README "Loop closing").
+  double count_window = 0.7;
+  // Codes per descriptor (each from its own set of bin pairs): more codes,
+  // more chances for two matching descriptors to share one.
+  int codes_per_descriptor = 4;
+  // Bits per code: more bits, fewer chance collisions between unrelated
+  // descriptors, but fewer shared codes between matching ones.
+  int code_bits = 12;
+  // Fewest equal sketch entries (of 32) for a landmark to be verified.
+  int min_equal_entries = 2;
+  // Landmarks verified with descriptors per query object, most equal entries first.
+  int max_verified = 8;
+  // Verify every landmark of the window instead (the exhaustive reference the
+  // signature is measured against; slow at fleet scale).
+  bool exhaustive = false;
+
+  Status Validate() const;
+};
+
+struct LandmarkMatch {
+  LandmarkId id;
+  int correspondences = 0;  // ratio-test matches with the landmark's descriptors
+};
+
+class LandmarkIndex {
+ public:
+  explicit LandmarkIndex(const LandmarkIndexOptions& options);
+
+  // Files a new landmark founded by `object` (its descriptor matrix is shared, not copied),
+  // first seen in `scene`. An id already present is ignored.
+  void Insert(const LandmarkId& id, const StoredObject& object, SceneId scene);
+  // Records that the landmark was seen in `scene` too (kept sorted, no duplicates).
+  void AddScene(const LandmarkId& id, SceneId scene);
+
+  // The landmark in the count window of `query` with the most ratio-test
+  // correspondences, if any passes `matching`'s thresholds.
+  std::optional<LandmarkMatch> FindBest(const StoredObject& query,
+                                        const ObjectMatchOptions& matching) const;
+
+  // The scenes a landmark was seen in, ascending; empty for an unknown id.
+  const std::vector<SceneId>& ScenesOf(const LandmarkId& id) const;
+
+  std::size_t size() const { return landmarks_.size(); }
+  std::size_t memory_bytes() const;
+
+  // Totals over all FindBest calls so far, for measuring the filter.
+  struct ProbeCounts {
+    long queries = 0;         // FindBest calls
+    long window_objects = 0;  // landmarks in the count windows searched
+    long verified = 0;        // landmarks compared descriptor by descriptor
+  };
+  ProbeCounts probe_counts() const;
+
+ private:
+  using Sketch = MinHashSketch;
+
+  struct Landmark {
+    LandmarkId id;
+    StoredObject object;          // the founding object's descriptors only (shared, not copied)
+    std::vector<SceneId> scenes;  // ascending
+  };
+  // What a range-tree leaf holds per landmark: the sketch sits in the leaf
+  // itself so that scanning a window reads memory in order instead of
+  // chasing every landmark (a cache miss each: measured 65 ns a landmark).
+  struct TreeEntry {
+    std::uint32_t slot = 0;
+    Sketch sketch{};
+    bool operator==(const TreeEntry& other) const { return slot == other.slot; }
+  };
+
+  Sketch SketchOf(const cv::Mat& descriptors) const;
+  std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi) const;
+
+  LandmarkIndexOptions options_;
+  DescriptorCoder coder_;                                            // the descriptors' binary codes
+  MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
+  RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
+  std::vector<Landmark> landmarks_;  // by slot
+  std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
+  mutable std::atomic<long> queries_{0};
+  mutable std::atomic<long> window_objects_{0};
+  mutable std::atomic<long> verified_{0};
+};
+
+}  // namespace placerec

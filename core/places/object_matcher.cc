@@ -1,0 +1,165 @@
+#include "core/places/object_matcher.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+namespace placerec {
+namespace {
+
+// Lowe's ratio test [2] and the distance cut on one query row's two nearest
+// neighbours: the nearest distance when it passes. The distances are the
+// float square roots OpenCV's BFMatcher reports (sqrtf of the exact squared
+// sum), so every decision is the float matcher's bit for bit; that costs two
+// square roots per query row, not one per pair.
+std::optional<float> PassingDistance(const NearestTwo& n, const ObjectMatchOptions& options) {
+  if (n.second_squared == NearestTwo::kNone) return std::nullopt;
+  const float nearest = std::sqrt(static_cast<float>(n.nearest_squared));
+  const float second = std::sqrt(static_cast<float>(n.second_squared));
+  if (nearest >= options.ratio * second) return std::nullopt;
+  if (options.max_distance > 0.0 && nearest > options.max_distance) return std::nullopt;
+  return nearest;
+}
+
+// The ratio-test correspondences of every query row, in query row order.
+std::vector<cv::DMatch> Correspondences(const DescriptorRows& query, const DescriptorRows& train,
+                                        const ObjectMatchOptions& options) {
+  std::vector<cv::DMatch> kept;
+  if (query.rows() == 0 || train.rows() < 2) return kept;
+  std::vector<NearestTwo> nearest(static_cast<std::size_t>(query.rows()));
+  std::vector<int> nearest_query(options.mutual ? static_cast<std::size_t>(train.rows()) : 0);
+  FindNearestTwo(query, train, nearest, nearest_query);
+  for (int q = 0; q < query.rows(); ++q) {
+    const NearestTwo& n = nearest[static_cast<std::size_t>(q)];
+    const std::optional<float> distance = PassingDistance(n, options);
+    if (!distance) continue;
+    if (options.mutual && nearest_query[static_cast<std::size_t>(n.nearest)] != q) continue;
+    kept.emplace_back(q, n.nearest, *distance);
+  }
+  return kept;
+}
+
+DescriptorRows RowsOf(const cv::Mat& descriptors) {
+  DescriptorRows rows;
+  rows.Append(descriptors);
+  return rows;
+}
+
+bool PassesThresholds(int correspondences, int rows_a, int rows_b, const ObjectMatchOptions& options) {
+  const int smaller = std::min(rows_a, rows_b);
+  return correspondences >= options.min_correspondences &&
+         correspondences >= options.min_fraction * smaller;
+}
+
+}  // namespace
+
+Status ObjectMatchOptions::Validate() const {
+  if (ratio <= 0.0 || ratio > 1.0) return InvalidArgumentError("match ratio must be in (0, 1]");
+  if (min_correspondences < 1) return InvalidArgumentError("min_correspondences must be >= 1");
+  if (max_distance < 0.0) return InvalidArgumentError("max_distance must be >= 0");
+  if (min_fraction < 0.0 || min_fraction > 1.0) {
+    return InvalidArgumentError("min_fraction must be in [0, 1]");
+  }
+  return Status::Ok();
+}
+
+std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& train,
+                                         const ObjectMatchOptions& options) {
+  return Correspondences(RowsOf(query), RowsOf(train), options);
+}
+
+int ObjectCorrespondences(const StoredObject& a, const StoredObject& b,
+                          const ObjectMatchOptions& options) {
+  const int n = static_cast<int>(RatioTestMatches(a.descriptors, b.descriptors, options).size());
+  return PassesThresholds(n, a.descriptors.rows, b.descriptors.rows, options) ? n : 0;
+}
+
+StackedDescriptors::StackedDescriptors(std::span<const StoredObject> objects) {
+  std::size_t total = 0;
+  for (const StoredObject& o : objects) total += static_cast<std::size_t>(o.descriptors.rows);
+  object_of_row.reserve(total);
+  row_in_object.reserve(total);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const cv::Mat& d = objects[i].descriptors;
+    rows.Append(d);
+    for (int r = 0; r < d.rows; ++r) {
+      object_of_row.push_back(static_cast<int>(i));
+      row_in_object.push_back(r);
+    }
+  }
+}
+
+SceneMatcher::SceneMatcher(std::span<const StoredObject> query, const ObjectMatchOptions& options)
+    : query_(query), options_(options), stacked_(query) {}
+
+SceneMatch SceneMatcher::Match(std::span<const StoredObject> other) const {
+  SceneMatch result;
+  const StackedDescriptors stacked_other(other);
+  const std::vector<cv::DMatch> matches = Correspondences(stacked_.rows, stacked_other.rows, options_);
+
+  // Correspondences per object pair in a flat table (scenes hold tens of
+  // objects), index query object * |other| + other object.
+  const std::size_t n_other = other.size();
+  const auto pair_of = [&](const cv::DMatch& m) {
+    return static_cast<std::size_t>(stacked_.object_of_row[static_cast<std::size_t>(m.queryIdx)]) * n_other +
+           static_cast<std::size_t>(stacked_other.object_of_row[static_cast<std::size_t>(m.trainIdx)]);
+  };
+  std::vector<int> count(query_.size() * n_other, 0);
+  for (const cv::DMatch& m : matches) ++count[pair_of(m)];
+
+  // The pairs that pass, in (query object, other object) order, then most
+  // correspondences first (stable: equal counts keep that order); chosen
+  // greedily one to one.
+  std::vector<ObjectPair> ranked;
+  for (std::size_t ia = 0; ia < query_.size(); ++ia) {
+    for (std::size_t ib = 0; ib < n_other; ++ib) {
+      const int n = count[ia * n_other + ib];
+      if (PassesThresholds(n, query_[ia].descriptors.rows, other[ib].descriptors.rows, options_)) {
+        ranked.push_back(ObjectPair{static_cast<int>(ia), static_cast<int>(ib), n});
+      }
+    }
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const ObjectPair& x, const ObjectPair& y) { return x.correspondences > y.correspondences; });
+  std::vector<int> chosen_slot(count.size(), -1);  // pair -> its position in result.pairs
+  std::vector<bool> used_query(query_.size(), false);
+  std::vector<bool> used_other(n_other, false);
+  for (const ObjectPair& p : ranked) {
+    const auto ia = static_cast<std::size_t>(p.query);
+    const auto ib = static_cast<std::size_t>(p.other);
+    if (used_query[ia] || used_other[ib]) continue;
+    used_query[ia] = true;
+    used_other[ib] = true;
+    chosen_slot[ia * n_other + ib] = static_cast<int>(result.pairs.size());
+    result.pairs.push_back(p);
+  }
+
+  // The chosen pairs' keypoints, pair by pair in result order and in query
+  // row order within a pair (the order the geometric check sees them in).
+  std::vector<std::size_t> next(result.pairs.size() + 1, 0);
+  for (const cv::DMatch& m : matches) {
+    if (const int slot = chosen_slot[pair_of(m)]; slot >= 0) ++next[static_cast<std::size_t>(slot) + 1];
+  }
+  for (std::size_t s = 1; s < next.size(); ++s) next[s] += next[s - 1];
+  result.points_query.resize(next.back());
+  result.points_other.resize(next.back());
+  for (const cv::DMatch& m : matches) {
+    const int slot = chosen_slot[pair_of(m)];
+    if (slot < 0) continue;
+    const std::size_t at = next[static_cast<std::size_t>(slot)]++;
+    const auto qa = static_cast<std::size_t>(m.queryIdx);
+    const auto tb = static_cast<std::size_t>(m.trainIdx);
+    result.points_query[at] = query_[static_cast<std::size_t>(stacked_.object_of_row[qa])]
+                                  .keypoints[static_cast<std::size_t>(stacked_.row_in_object[qa])];
+    result.points_other[at] = other[static_cast<std::size_t>(stacked_other.object_of_row[tb])]
+                                  .keypoints[static_cast<std::size_t>(stacked_other.row_in_object[tb])];
+  }
+  return result;
+}
+
+SceneMatch MatchSceneObjects(std::span<const StoredObject> a, std::span<const StoredObject> b,
+                             const ObjectMatchOptions& options) {
+  return SceneMatcher(a, options).Match(b);
+}
+
+}  // namespace placerec

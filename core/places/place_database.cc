@@ -1,0 +1,356 @@
+#include "core/places/place_database.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <set>
+
+#include <opencv2/calib3d.hpp>
+
+namespace placerec {
+namespace {
+
+StoredObject ToStoredObject(const SalientObject& object) {
+  StoredObject stored;
+  stored.bbox = object.bbox;
+  stored.area = object.area;
+  stored.saliency = object.saliency;
+  stored.keypoints.reserve(object.keypoints.size());
+  for (const cv::KeyPoint& kp : object.keypoints) stored.keypoints.push_back(kp.pt);
+  // OpenCV's SIFT descriptors are integers in 0..255 held as floats.
+  object.descriptors.convertTo(stored.descriptors, CV_8U);
+  return stored;
+}
+
+}  // namespace
+
+Status PlaceDatabaseOptions::Validate() const {
+  if (Status s = matching.Validate(); !s.ok()) return s;
+  if (Status s = index.Validate(); !s.ok()) return s;
+  if (recent_frames < 1) return InvalidArgumentError("recent_frames must be >= 1");
+  if (min_object_count_ratio < 0.0 || min_object_count_ratio > 1.0) {
+    return InvalidArgumentError("min_object_count_ratio must be in [0, 1]");
+  }
+  if (min_matched_fraction <= 0.0 || min_matched_fraction > 1.0) {
+    return InvalidArgumentError("min_matched_fraction must be in (0, 1]");
+  }
+  if (!(min_time_gap_s >= 0.0)) return InvalidArgumentError("min_time_gap_s must be >= 0");
+  if (max_candidates < 1) return InvalidArgumentError("max_candidates must be >= 1");
+  if (geometry.min_inliers < 8) return InvalidArgumentError("geometry min_inliers must be >= 8");
+  if (arena.chunk_bytes < (std::size_t{1} << 20)) return InvalidArgumentError("arena chunk_bytes must be >= 1 MB");
+  if (geometry.ransac_threshold_px <= 0.0) {
+    return InvalidArgumentError("geometry ransac_threshold_px must be > 0");
+  }
+  return Status::Ok();
+}
+
+StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, double capture_time) {
+  StoredScene stored;
+  stored.robot = robot;
+  stored.capture_time = capture_time;
+  stored.image_size = scene.image_size;
+  stored.sift_total = scene.sift_total;
+  stored.objects.reserve(scene.salient_objects.size());
+  for (const SalientObject& o : scene.salient_objects) stored.objects.push_back(ToStoredObject(o));
+  return stored;
+}
+
+PlaceDatabase::PlaceDatabase(const PlaceDatabaseOptions& options)
+    : options_(options), arena_(options.arena), landmarks_(options.index) {}
+
+PlaceDatabase::~PlaceDatabase() = default;
+
+const StoredObject* PlaceDatabase::FindObject(const ObjectKey& key) const {
+  const auto it = scenes_.find(key.scene);
+  if (it == scenes_.end() || key.index < 0 ||
+      key.index >= static_cast<int>(it->second.scene.objects.size())) {
+    return nullptr;
+  }
+  return &it->second.scene.objects[static_cast<std::size_t>(key.index)];
+}
+
+bool PlaceDatabase::IsIndexObject(const ObjectKey& key) const {
+  const auto it = scenes_.find(key.scene);
+  return it != scenes_.end() && it->second.index_object[static_cast<std::size_t>(key.index)];
+}
+
+// Section III.B: the objects of c that the robot saw in its recent frames
+// are index objects, and so are the earlier objects they re-observe.
+void PlaceDatabase::SelectIndexObjects(Decision& decision,
+                                       std::vector<std::vector<ObjectKey>>& partners) const {
+  const StoredScene& c = decision.scene;
+  decision.index_object.assign(c.objects.size(), false);
+  partners.assign(c.objects.size(), {});
+  const auto robot = robots_.find(c.robot.value);
+  if (robot == robots_.end()) return;  // a robot's first frame: nothing to re-observe yet
+  std::set<ObjectKey> promoted;
+  for (const SceneId earlier_id : robot->second.recent) {
+    const StoredScene& earlier = scenes_.at(earlier_id).scene;
+    for (const ObjectPair& pair : MatchSceneObjects(c.objects, earlier.objects, options_.matching).pairs) {
+      const ObjectKey key{earlier_id, pair.other};
+      decision.index_object[static_cast<std::size_t>(pair.query)] = true;
+      partners[static_cast<std::size_t>(pair.query)].push_back(key);
+      if (!IsIndexObject(key)) promoted.insert(key);
+    }
+  }
+  decision.promoted.assign(promoted.begin(), promoted.end());
+}
+
+// The landmark a new index object belongs to: the best of the range tree's
+// match and the landmarks of the objects it re-observes (found now or
+// earlier), by correspondences; none when nothing passes the thresholds.
+std::optional<LandmarkId> PlaceDatabase::LandmarkFor(
+    const StoredObject& object, const std::vector<ObjectKey>& partners,
+    const std::map<ObjectKey, LandmarkId>& pending) const {
+  std::optional<LandmarkMatch> best = landmarks_.FindBest(object, options_.matching);
+  for (const ObjectKey& partner : partners) {
+    const auto p = pending.find(partner);
+    const auto known = landmark_of_.find(partner);
+    const LandmarkId id = p != pending.end() ? p->second : known != landmark_of_.end() ? known->second : partner;
+    if (best && best->id == id) continue;
+    const StoredObject* founder = FindObject(id);
+    if (founder == nullptr) continue;
+    const int n = ObjectCorrespondences(object, *founder, options_.matching);
+    if (n > 0 && (!best || n > best->correspondences)) best = LandmarkMatch{id, n};
+  }
+  if (!best) return std::nullopt;
+  return best->id;
+}
+
+// A search of the range tree that inserts nothing: the scenes of the
+// landmark `object` matches, if any, get a vote.
+void PlaceDatabase::VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const {
+  const std::optional<LandmarkMatch> match = landmarks_.FindBest(object, options_.matching);
+  if (!match) return;
+  for (const SceneId s : landmarks_.ScenesOf(match->id)) ++votes[s];
+}
+
+// Step 4: every index object searches the range tree; a match adds the
+// landmark's scenes to M, no match founds a new landmark. Returns M as
+// scene -> number of c's landmarks seen there.
+std::map<SceneId, int> PlaceDatabase::CandidateScenes(
+    Decision& decision, const std::vector<std::vector<ObjectKey>>& partners) const {
+  std::map<ObjectKey, LandmarkId> pending;  // landmarks founded or joined in this decision
+  for (const ObjectKey& key : decision.promoted) {
+    const StoredObject* object = FindObject(key);
+    const std::optional<LandmarkId> id = LandmarkFor(*object, {}, pending);
+    pending[key] = id.value_or(key);
+    decision.landmark_of.emplace_back(key, id.value_or(key));
+  }
+  std::map<SceneId, int> votes;
+  const StoredScene& c = decision.scene;
+  for (std::size_t i = 0; i < c.objects.size(); ++i) {
+    if (!decision.index_object[i]) {
+      if (options_.probe_with_all_objects) VoteForMatchedLandmark(c.objects[i], votes);
+      continue;
+    }
+    ++decision.stats.index_objects;
+    const ObjectKey key{c.id, static_cast<int>(i)};
+    const std::optional<LandmarkId> id = LandmarkFor(c.objects[i], partners[i], pending);
+    decision.landmark_of.emplace_back(key, id.value_or(key));
+    if (!id) continue;
+    ++decision.stats.landmark_matches;
+    for (const SceneId s : landmarks_.ScenesOf(*id)) ++votes[s];
+    for (const auto& [object, landmark] : pending) {
+      if (landmark == *id) ++votes[object.scene];
+    }
+  }
+  votes.erase(c.id);
+  return votes;
+}
+
+int PlaceDatabase::GeometricInliers(const SceneMatch& match) const {
+  const GeometricCheckOptions& g = options_.geometry;
+  if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
+  try {
+    cv::Mat mask;
+    const cv::Mat model =
+        g.model == GeometricCheckOptions::Model::kHomography
+            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, g.ransac_threshold_px, mask)
+            : cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC,
+                                     g.ransac_threshold_px, 0.99, mask);
+    // When RANSAC finds no model OpenCV leaves the mask unwritten: count nothing then.
+    return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
+  } catch (const cv::Exception&) {
+    return 0;  // degenerate point sets: no geometry to confirm the loop
+  }
+}
+
+// Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
+// O_c get matched with O_m and there is a big difference between t_c and
+// t_m, then detect a loop".
+std::optional<Loop> PlaceDatabase::CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c,
+                                                 const StoredScene& m) const {
+  const double nc = static_cast<double>(c.objects.size());
+  const double nm = static_cast<double>(m.objects.size());
+  if (nc == 0 || nm == 0 || std::min(nc, nm) / std::max(nc, nm) < options_.min_object_count_ratio) {
+    return std::nullopt;
+  }
+  SceneMatch match = matcher_c.Match(m.objects);
+  const double matched = static_cast<double>(match.pairs.size()) / nc;
+  if (matched < options_.min_matched_fraction) return std::nullopt;
+  Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
+  if (options_.geometry.enabled) {
+    const int inliers = GeometricInliers(match);
+    if (inliers < options_.geometry.min_inliers) return std::nullopt;
+    loop.inliers = inliers;
+  }
+  return loop;
+}
+
+bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) const {
+  return c.robot != m.robot || std::abs(c.capture_time - m.capture_time) >= options_.min_time_gap_s;
+}
+
+std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
+                                                   bool apply_time_gap, DecisionStats& stats) const {
+  std::vector<std::pair<int, SceneId>> ranked;
+  for (const auto& [scene, n] : votes) {
+    const auto it = scenes_.find(scene);
+    if (it == scenes_.end()) continue;
+    if (apply_time_gap && !FarEnoughInTime(c, it->second.scene)) continue;
+    ranked.push_back({n, scene});
+  }
+  stats.candidates = static_cast<int>(votes.size());
+  // Most shared landmarks first; among equals the older scene, whose place
+  // has been known longest.
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
+  if (ranked.size() > static_cast<std::size_t>(options_.max_candidates)) {
+    ranked.resize(static_cast<std::size_t>(options_.max_candidates));
+  }
+  std::vector<Loop> loops;
+  const SceneMatcher matcher_c(c.objects, options_.matching);  // c's descriptors prepared once for every candidate
+  for (const auto& [n, scene] : ranked) {
+    ++stats.compared;
+    if (std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene)) {
+      loops.push_back(std::move(*loop));
+    }
+  }
+  std::stable_sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.score > b.score; });
+  return loops;
+}
+
+Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const RobotId& robot,
+                                       double capture_time) {
+  if (robot.value.empty()) return InvalidArgumentError("robot id is empty");
+  if (!std::isfinite(capture_time)) return InvalidArgumentError("capture time is not a finite number");
+  Decision decision;
+  decision.scene = ToStoredScene(scene, robot, capture_time);
+  decision.scene.id = SceneId{next_scene_id_.fetch_add(1)};
+  std::shared_lock lock(mutex_);
+  std::vector<std::vector<ObjectKey>> partners;
+  SelectIndexObjects(decision, partners);
+  const std::map<SceneId, int> votes = CandidateScenes(decision, partners);
+  decision.loops = CompareCandidates(decision.scene, votes, /*apply_time_gap=*/true, decision.stats);
+  return decision;
+}
+
+void PlaceDatabase::Apply(const Decision& decision) { Insert(decision, decision.scene); }
+
+void PlaceDatabase::Restore(Decision&& decision) {
+  StoredScene scene = std::move(decision.scene);
+  Insert(decision, std::move(scene));
+}
+
+void PlaceDatabase::PrepareRestore(Decision& decision) {
+  for (StoredObject& o : decision.scene.objects) {
+    if (!arena_.Holds(o.descriptors)) o.descriptors = arena_.Copy(o.descriptors);
+  }
+}
+
+void PlaceDatabase::AdoptDescriptorMemory(ExternalDescriptorMemory memory) { arena_.Adopt(std::move(memory)); }
+
+// `scene` is the decision's scene, taken apart from it so that Restore can
+// move it in.
+void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
+  for (StoredObject& o : scene.objects) {
+    if (!arena_.Holds(o.descriptors)) o.descriptors = arena_.Copy(o.descriptors);
+  }
+  std::unique_lock lock(mutex_);
+  SceneEntry& entry = scenes_[scene.id];
+  entry.scene = std::move(scene);
+  const StoredScene& c = entry.scene;
+  entry.index_object = decision.index_object;
+  for (const ObjectKey& key : decision.promoted) {
+    const auto it = scenes_.find(key.scene);
+    if (it != scenes_.end()) it->second.index_object[static_cast<std::size_t>(key.index)] = true;
+  }
+  // Founders first, so that joining a landmark founded in this same decision works.
+  for (const auto& [object, landmark] : decision.landmark_of) {
+    if (object != landmark) continue;
+    if (const StoredObject* o = FindObject(object)) landmarks_.Insert(landmark, *o, object.scene);
+    landmark_of_[object] = landmark;
+  }
+  for (const auto& [object, landmark] : decision.landmark_of) {
+    if (object == landmark) continue;
+    landmarks_.AddScene(landmark, object.scene);
+    landmark_of_[object] = landmark;
+  }
+  RobotState& robot = robots_[c.robot.value];
+  robot.by_capture_time.emplace(c.capture_time, c.id);
+  std::deque<SceneId>& recent = robot.recent;
+  recent.push_back(c.id);
+  while (static_cast<int>(recent.size()) > options_.recent_frames) recent.pop_front();
+  std::int64_t next = next_scene_id_.load();
+  while (next <= c.id.value && !next_scene_id_.compare_exchange_weak(next, c.id.value + 1)) {
+  }
+}
+
+Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, int max_results) const {
+  if (max_results < 1) return InvalidArgumentError("max_results must be >= 1");
+  StoredScene c = ToStoredScene(scene, RobotId{}, 0.0);
+  std::shared_lock lock(mutex_);
+  std::map<SceneId, int> votes;
+  for (const StoredObject& object : c.objects) VoteForMatchedLandmark(object, votes);
+  DecisionStats stats;
+  std::vector<Loop> loops = CompareCandidates(c, votes, /*apply_time_gap=*/false, stats);
+  if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));
+  return loops;
+}
+
+std::optional<StoredScene> PlaceDatabase::GetScene(SceneId id) const {
+  std::shared_lock lock(mutex_);
+  const auto it = scenes_.find(id);
+  if (it == scenes_.end()) return std::nullopt;
+  StoredScene copy = it->second.scene;
+  for (StoredObject& o : copy.objects) o.descriptors = o.descriptors.clone();  // off the arena
+  return copy;
+}
+
+std::optional<double> PlaceDatabase::LastCaptureTime(const RobotId& robot) const {
+  std::shared_lock lock(mutex_);
+  const auto it = robots_.find(robot.value);
+  if (it == robots_.end() || it->second.recent.empty()) return std::nullopt;
+  return scenes_.at(it->second.recent.back()).scene.capture_time;
+}
+
+std::optional<SceneId> PlaceDatabase::FindScene(const RobotId& robot, double capture_time) const {
+  std::shared_lock lock(mutex_);
+  const auto it = robots_.find(robot.value);
+  if (it == robots_.end()) return std::nullopt;
+  const auto scene = it->second.by_capture_time.find(capture_time);
+  if (scene == it->second.by_capture_time.end()) return std::nullopt;
+  return scene->second;
+}
+
+PlaceDatabaseStats PlaceDatabase::stats() const {
+  std::shared_lock lock(mutex_);
+  PlaceDatabaseStats s;
+  s.scenes = scenes_.size();
+  s.robots = robots_.size();
+  s.landmarks = landmarks_.size();
+  for (const auto& [id, entry] : scenes_) {
+    s.objects += entry.scene.objects.size();
+    for (const StoredObject& o : entry.scene.objects) {
+      s.descriptors += static_cast<std::size_t>(o.descriptors.rows);
+      s.memory_bytes += o.descriptors.total() + o.keypoints.size() * sizeof(cv::Point2f) + sizeof(StoredObject);
+    }
+    s.memory_bytes += sizeof(SceneEntry) + 64;
+  }
+  s.memory_bytes += landmarks_.memory_bytes() + landmark_of_.size() * 48;
+  return s;
+}
+
+}  // namespace placerec

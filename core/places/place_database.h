@@ -1,0 +1,218 @@
+// The place database and the loop-closing algorithm of Section III.B-C,
+// shared by every robot of the fleet.
+//
+//   PlaceDatabase db(PlaceDatabaseOptions{});
+//   Result<Decision> d = db.Decide(scene_description, RobotId{"alpha"}, t_seconds);
+//   ... persist *d (storage/) ...
+//   db.Apply(*d);                       // now part of the index
+//   if (!d->new_place()) Use(d->loops);
+//   Result<std::vector<Loop>> ranked = db.Query(other_description, 5);  // reads only
+//
+// Deciding and applying are separate so that a server can commit a frame's
+// decision to durable storage before the in-memory index changes, and so
+// that the index can be rebuilt at start-up by applying the stored decisions
+// again in scene order (Restore) with the same result.
+//
+// Thread-safe: Decide, Query and the accessors may run concurrently with
+// each other and with Apply (a reader-writer lock guards the index). A
+// robot's own frames must be decided and applied one after another, in
+// capture order; different robots may interleave.
+#pragma once
+
+#include <atomic>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <shared_mutex>
+#include <unordered_map>
+#include <vector>
+
+#include "core/place_types.h"
+#include "core/places/descriptor_arena.h"
+#include "core/places/landmark_index.h"
+#include "core/places/object_matcher.h"
+#include "core/scene.h"
+#include "core/status.h"
+
+namespace placerec {
+
+struct GeometricCheckOptions {
+  // Beyond the paper; on by default: it removed every false loop that the
+  // looser step-5 thresholds below let through on tour (README "Loop closing").
+  bool enabled = true;
+  enum class Model { kFundamental, kHomography } model = Model::kFundamental;  // epipolar by default: scenes are 3-D
+  double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
+  int min_inliers = 20;              // fewest RANSAC inliers for the loop to stand (15 let one false loop through on tour)
+};
+
+struct PlaceDatabaseOptions {
+  ObjectMatchOptions matching;   // object matching (ratio test)
+  LandmarkIndexOptions index;    // the range tree of index objects
+  // Section III.B: "comparing the set of salient objects obtained in current
+  // position with those obtained in previous positions": an object is an
+  // index object when it matches an object of one of the same robot's last
+  // recent_frames frames; that earlier object becomes one too.
+  // 5 (measured against 3 on tour: more index objects, recall 0.37 -> 0.44).
+  int recent_frames = 5;
+  // Step 5, "|O_c| is close to |O_m|": min(|O_c|, |O_m|) / max(...) at least
+  // this (0.5 found no loop on castle-P30: our object counts vary more
+  // between views than the paper's).
+  double min_object_count_ratio = 0.3;
+  // Step 5, "around 50% of O_c get matched with O_m". Our salient objects are
+  // less repeatable between views than the paper's (about 20% of the
+  // true correspondences have both ends kept), so 50% detects nothing;
+  // 0.1 with the geometric check detects most (README "Loop closing").
+  double min_matched_fraction = 0.1;
+  // Step 5, "a big difference between t_c and t_m", seconds, same robot only:
+  // another robot's scene needs no gap.
+  double min_time_gap_s = 60.0;
+  // Scenes of M compared in step 5, those sharing the most landmarks first;
+  // bounds a frame's cost whatever the size of the database.
+  // 10: the same recall at 100% precision as 15 and 30 on castle and tour
+  // (tour: 25 true loops against 26) for a third of the step-5 work.
+  int max_candidates = 10;
+  // Step 4 searches the range tree with the index objects IO_c only; with
+  // this, the other salient objects of c search it too (without being
+  // inserted), so a revisited place is found even when the frame's own
+  // index objects were not re-observed (README "Loop closing").
+  bool probe_with_all_objects = true;
+  GeometricCheckOptions geometry;
+  DescriptorArenaOptions arena;  // where the stored scenes' descriptors live (huge pages)
+
+  Status Validate() const;
+};
+
+// What step 5 compared, for the record and the logs.
+struct DecisionStats {
+  int index_objects = 0;      // |IO_c|
+  int landmark_matches = 0;   // index objects that matched a landmark
+  int candidates = 0;         // |M| without c
+  int compared = 0;           // candidate scenes compared in step 5
+};
+
+// The decision for one frame: everything Apply needs, and everything a
+// durable store must keep to rebuild the same index.
+struct Decision {
+  StoredScene scene;                           // c, with its new id
+  std::vector<bool> index_object;              // per object of c: in IO_c
+  std::vector<ObjectKey> promoted;             // earlier objects of the robot that became index objects now
+  // Every new index object (of c or promoted) and its landmark: itself when
+  // it founds a new one ("insert o_i into the range tree"), else the
+  // landmark it matched ("s = s u c").
+  std::vector<std::pair<ObjectKey, LandmarkId>> landmark_of;
+  std::vector<Loop> loops;                     // best score first; empty for a new place
+  DecisionStats stats;
+
+  bool new_place() const { return loops.empty(); }
+};
+
+// What the database holds.
+struct PlaceDatabaseStats {
+  std::size_t scenes = 0;
+  std::size_t objects = 0;
+  std::size_t descriptors = 0;
+  std::size_t landmarks = 0;
+  std::size_t robots = 0;
+  std::size_t memory_bytes = 0;  // descriptors, keypoints, index (approximate)
+};
+
+// The stored form of a pipeline result: its salient objects with their
+// descriptors as bytes. The id is left to the caller.
+StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, double capture_time);
+
+class PlaceDatabase {
+ public:
+  explicit PlaceDatabase(const PlaceDatabaseOptions& options);  // options must be valid
+  ~PlaceDatabase();
+  PlaceDatabase(const PlaceDatabase&) = delete;
+  PlaceDatabase& operator=(const PlaceDatabase&) = delete;
+
+  // Steps 3-5 for a new frame: picks the index objects, searches the range
+  // tree, compares the candidate scenes and says new place or loop(s). Takes
+  // a new scene id; changes nothing else. InvalidArgument for an empty robot
+  // id or a non-finite time.
+  Result<Decision> Decide(const SceneDescription& scene, const RobotId& robot,
+                          double capture_time);
+
+  // Makes a decision part of the index. Decisions of one robot must be
+  // applied in the order they were decided.
+  void Apply(const Decision& decision);
+
+  // Rebuild: the same as Apply for a decision read back from storage.
+  // Scene ids must come in increasing order; later Decide calls take ids
+  // above the largest restored. The rvalue form takes the scene over
+  // instead of copying it.
+  void Restore(const Decision& decision) { Apply(decision); }
+  void Restore(Decision&& decision);
+
+  // Rebuild, on a thread that reads decisions ahead of Restore: copies the
+  // decision's descriptors into the database's memory now (those in adopted
+  // memory stay where they are), so that filling fresh memory runs beside
+  // the restoring thread. Changes nothing the index answers from. Thread-safe.
+  void PrepareRestore(Decision& decision);
+
+  // Rebuild: descriptors that lie in `memory` (a mapping of the stored
+  // descriptors) are kept where they are, never copied, and `memory` lives
+  // as long as the database. Call before restoring decisions that point
+  // into it. Thread-safe.
+  void AdoptDescriptorMemory(ExternalDescriptorMemory memory);
+
+  // The candidate places for an image, ranked by score, at most max_results;
+  // every salient object probes the range tree and no time gap applies.
+  // Writes nothing.
+  Result<std::vector<Loop>> Query(const SceneDescription& scene, int max_results) const;
+
+  // A copy of a stored scene that owns its descriptors, or nullopt.
+  std::optional<StoredScene> GetScene(SceneId id) const;
+
+  // The capture time of the robot's latest applied frame, or nullopt for a
+  // robot with none (rebuilt by Restore like the rest).
+  std::optional<double> LastCaptureTime(const RobotId& robot) const;
+
+  // The robot's scene with exactly this capture time, if one was applied:
+  // how a server recognises a frame sent again after a lost answer.
+  std::optional<SceneId> FindScene(const RobotId& robot, double capture_time) const;
+
+  // Walks every scene: O(scenes), so callers poll it, not per frame.
+  PlaceDatabaseStats stats() const;
+  const PlaceDatabaseOptions& options() const { return options_; }
+
+ private:
+  struct RobotState {
+    std::deque<SceneId> recent;             // last recent_frames scenes, oldest first
+    std::map<double, SceneId> by_capture_time;  // every scene of the robot (a resend is found here)
+  };
+  struct SceneEntry {
+    StoredScene scene;
+    std::vector<bool> index_object;  // per object: an index object
+  };
+
+  void Insert(const Decision& decision, StoredScene scene);
+  const StoredObject* FindObject(const ObjectKey& key) const;
+  bool IsIndexObject(const ObjectKey& key) const;
+  void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
+  std::optional<LandmarkId> LandmarkFor(const StoredObject& object, const std::vector<ObjectKey>& partners,
+                                        const std::map<ObjectKey, LandmarkId>& pending) const;
+  void VoteForMatchedLandmark(const StoredObject& object, std::map<SceneId, int>& votes) const;
+  std::map<SceneId, int> CandidateScenes(Decision& decision,
+                                         const std::vector<std::vector<ObjectKey>>& partners) const;
+  bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
+  std::vector<Loop> CompareCandidates(const StoredScene& c, const std::map<SceneId, int>& votes,
+                                      bool apply_time_gap, DecisionStats& stats) const;
+  std::optional<Loop> CompareScenes(const SceneMatcher& matcher_c, const StoredScene& c, const StoredScene& m) const;
+  int GeometricInliers(const SceneMatch& match) const;
+
+  const PlaceDatabaseOptions options_;
+  mutable std::shared_mutex mutex_;
+  // Declared before everything that points into it. Stored scenes' (and
+  // so landmarks') descriptor matrices are views into it.
+  DescriptorArena arena_;                                              // thread-safe itself
+  std::unordered_map<SceneId, SceneEntry, SceneIdHash> scenes_;        // guarded by mutex_
+  std::unordered_map<std::string, RobotState> robots_;                 // guarded by mutex_
+  std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_
+  LandmarkIndex landmarks_;                                            // guarded by mutex_
+  std::atomic<std::int64_t> next_scene_id_{1};
+};
+
+}  // namespace placerec

@@ -1,0 +1,72 @@
+// The core pipeline of Sections II and III.A: from an image to a scene
+// description (SIFT, superpixels, the superpixel graph, sky and ground, the
+// jigsaw-puzzle grouping, salient objects).
+//
+//   Pipeline pipeline(PipelineOptions{});             // options.Validate() first
+//   Result<SceneDescription> scene = pipeline.DescribeEncoded(jpeg_bytes);
+//
+// Thread-compatible: a Pipeline reuses its buffers, so use one per thread.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include <opencv2/core.hpp>
+
+#include "core/image_decode.h"
+#include "core/scene.h"
+#include "core/segmentation/jigsaw.h"
+#include "core/segmentation/random_walker.h"
+#include "core/segmentation/saliency.h"
+#include "core/segmentation/sky_ground.h"
+#include "core/segmentation/superpixels.h"
+#include "core/sift.h"
+#include "core/status.h"
+
+namespace placerec {
+
+struct PipelineOptions {
+  ImageLimits limits;             // what DescribeEncoded accepts
+  SiftOptions sift;               // Lowe's defaults
+  // Superpixels, the graph and the random walks run on a copy whose longer
+  // side is at most this (labels keep full-resolution areas and positions);
+  // measured to keep the grouping while cutting segmentation time 4x at
+  // 768x512 (see README "Working resolution").
+  int working_max_side = 384;
+  SuperpixelOptions superpixels;  // Felzenszwalb-Huttenlocher [22] by default
+  SkyGroundOptions sky_ground;    // eq. (1) and (2)
+  RandomWalkOptions random_walk;  // Grady [13], superpixel graph mode by default
+  JigsawOptions jigsaw;           // Section II.B
+  SaliencyOptions saliency;       // eq. (3)
+
+  Status Validate() const;
+};
+
+class Pipeline {
+ public:
+  // options must be valid.
+  explicit Pipeline(const PipelineOptions& options);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // Decodes (bounded by options.limits) and describes. InvalidArgument for
+  // bad bytes; Internal if a library fails. When `decoded` is given it
+  // receives the decoded BGR image.
+  Result<SceneDescription> DescribeEncoded(std::span<const std::uint8_t> bytes,
+                                           cv::Mat* decoded = nullptr);
+
+  // Describes an 8-bit BGR image of at least limits.min_side per side.
+  Result<SceneDescription> Describe(const cv::Mat& bgr);
+
+  const PipelineOptions& options() const { return options_; }
+
+ private:
+  PipelineOptions options_;
+  SiftExtractor sift_;
+  std::unique_ptr<SuperpixelSegmenter> segmenter_;
+  cv::Mat working_;  // reused working-resolution copy
+};
+
+}  // namespace placerec

@@ -1,0 +1,88 @@
+#include "core/segmentation/saliency.h"
+
+#include <cmath>
+
+namespace placerec {
+
+Status SaliencyOptions::Validate() const {
+  if (beta <= 0.0) return InvalidArgumentError("saliency beta must be > 0");
+  if (threshold <= 0.0 || threshold >= 1.0) {
+    return InvalidArgumentError("saliency threshold must be in (0, 1)");
+  }
+  if (min_sift < 1) return InvalidArgumentError("saliency min_sift must be >= 1");
+  if (max_area_fraction <= 0.0 || max_area_fraction > 1.0) {
+    return InvalidArgumentError("saliency max_area_fraction must be in (0, 1]");
+  }
+  return Status::Ok();
+}
+
+double Saliency(double area, int sift_count, double beta) {
+  if (sift_count <= 0) return 0.0;
+  return std::exp(-beta * area / static_cast<double>(sift_count));
+}
+
+namespace {
+
+std::vector<double> RegionAreas(const SuperpixelGraph& graph, const Grouping& grouping) {
+  std::vector<double> area(grouping.region_kind.size(), 0.0);
+  for (int v = 0; v < graph.size(); ++v) {
+    area[static_cast<std::size_t>(grouping.region_of[static_cast<std::size_t>(v)])] +=
+        graph.nodes[static_cast<std::size_t>(v)].area;
+  }
+  return area;
+}
+
+// Gives every piece of an oversized object region a region of its own; the
+// emptied region ids are then compacted away.
+void SplitOversized(const SuperpixelGraph& graph, double max_area, Grouping& grouping) {
+  const std::vector<double> area = RegionAreas(graph, grouping);
+  std::vector<int> region_of_piece(static_cast<std::size_t>(graph.size()), -1);
+  for (std::size_t v = 0; v < grouping.region_of.size(); ++v) {
+    const std::size_t r = static_cast<std::size_t>(grouping.region_of[v]);
+    if (grouping.region_kind[r] != RegionKind::kObject || area[r] <= max_area) continue;
+    int& piece_region = region_of_piece[static_cast<std::size_t>(grouping.piece_of[v])];
+    if (piece_region < 0) {
+      piece_region = grouping.region_count();
+      grouping.region_kind.push_back(RegionKind::kObject);
+    }
+    grouping.region_of[v] = piece_region;
+  }
+  std::vector<int> compact(grouping.region_kind.size(), -1);
+  std::vector<RegionKind> kinds;
+  for (int& r : grouping.region_of) {
+    int& c = compact[static_cast<std::size_t>(r)];
+    if (c < 0) {
+      c = static_cast<int>(kinds.size());
+      kinds.push_back(grouping.region_kind[static_cast<std::size_t>(r)]);
+    }
+    r = c;
+  }
+  grouping.region_kind = std::move(kinds);
+}
+
+}  // namespace
+
+std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
+                                   const SaliencyOptions& options) {
+  const double image_area = static_cast<double>(graph.image_size.area());
+  if (options.split_oversized) SplitOversized(graph, options.max_area_fraction * image_area, grouping);
+  std::vector<Region> regions(static_cast<std::size_t>(grouping.region_count()));
+  for (std::size_t r = 0; r < regions.size(); ++r) regions[r].kind = grouping.region_kind[r];
+  for (int v = 0; v < graph.size(); ++v) {
+    const Superpixel& node = graph.nodes[static_cast<std::size_t>(v)];
+    Region& region = regions[static_cast<std::size_t>(grouping.region_of[static_cast<std::size_t>(v)])];
+    region.superpixels.push_back(v);
+    region.area += node.area;
+    region.sift_count += node.sift_count;
+    region.bbox = region.bbox.empty() ? node.bbox : (region.bbox | node.bbox);
+  }
+  for (Region& region : regions) {
+    if (region.kind != RegionKind::kObject) continue;
+    region.saliency = Saliency(region.area, region.sift_count, options.beta);
+    region.salient = region.saliency > options.threshold && region.sift_count >= options.min_sift &&
+                     region.area <= options.max_area_fraction * image_area;
+  }
+  return regions;
+}
+
+}  // namespace placerec

@@ -1,0 +1,53 @@
+// Salient objects, Section III.A: regions "not too big" and "highly
+// distinctive", by eq. (3): saliency(v_i) = exp(-beta * s_i / n_i).
+//
+//   std::vector<Region> regions = MeasureRegions(graph, grouping, options);
+//
+// Thread-safe (pure functions).
+#pragma once
+
+#include <vector>
+
+#include "core/scene.h"
+#include "core/segmentation/jigsaw.h"
+#include "core/segmentation/superpixel_graph.h"
+#include "core/status.h"
+
+namespace placerec {
+
+struct SaliencyOptions {
+  // beta of eq. (3), per (full-resolution pixels per keypoint). With the
+  // threshold below an object is salient under -ln(threshold)/beta = 116
+  // pixels per keypoint. Chosen by measurement so about 30% of SIFT
+  // descriptors are kept on the Strecha photos, as in Table 1 (0.005 keeps
+  // 48%, 0.006 34%, 0.007 23%, 0.01 9%; README "Parameters").
+  double beta = 0.006;
+  // "Any region that has saliency value higher than a threshold value will be
+  // selected as a salient object."
+  double threshold = 0.5;
+  // "Only keep those salient objects with a certain number of affine
+  // covariant features inside as landmarks" (Section I): fewer than this many
+  // keypoints cannot be matched reliably.
+  int min_sift = 8;
+  // Criterion 1, "the objects should not be too big": a region over this
+  // fraction of the image is likely occluded from another view point.
+  double max_area_fraction = 0.25;
+  // A region over max_area_fraction is a surface (a wall of one colour with
+  // the objects on it), not an object: split it back into its pieces (each
+  // large superpixel with the small ones given to it) and judge those.
+  bool split_oversized = true;
+
+  Status Validate() const;
+};
+
+// Eq. (3); 0 when the region holds no keypoint.
+double Saliency(double area, int sift_count, double beta);
+
+// One Region per grouping region with area, SIFT count, bbox and saliency;
+// `salient` set by eq. (3), min_sift and max_area_fraction. With
+// split_oversized, oversized object regions are first split into their
+// pieces, which rewrites grouping.region_of and grouping.region_kind.
+std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
+                                   const SaliencyOptions& options);
+
+}  // namespace placerec

@@ -1,0 +1,6 @@
+placerec_add_test(random_walker_test SOURCES dirichlet_solver_test.cc random_walker_test.cc
+  LIBS placerec_segmentation)
+placerec_add_test(equations_test SOURCES equations_test.cc LIBS placerec_segmentation)
+placerec_add_test(jigsaw_test SOURCES jigsaw_test.cc LIBS placerec_segmentation)
+placerec_add_test(superpixels_test SOURCES superpixels_test.cc LIBS placerec_segmentation)
+placerec_add_test(pipeline_test SOURCES pipeline_test.cc LABEL data LIBS placerec_segmentation)
