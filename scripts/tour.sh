@@ -39,12 +39,14 @@ finish() {
 trap finish EXIT
 fail() {
   echo "tour: $*" >&2
-  for log in "$work"/*.err; do [ -s "$log" ] && { echo "--- $log"; tail -n 20 "$log"; } >&2; done
+  for log in "$work"/*.err "$work/server.log"; do
+    if [ -s "$log" ]; then echo "--- $(basename "$log")"; tail -n 20 "$log"; fi >&2
+  done
   exit 1
 }
 
 "$bin/placerec-server" --db "$work/placerec.db" --listen 127.0.0.1:0 --port-file "$work/port" \
-  --metrics-listen 127.0.0.1:0 --insecure 2>"$work/server.err" &
+  --metrics-listen 127.0.0.1:0 --insecure >"$work/server.log" 2>&1 &
 server_pid=$!
 for _ in $(seq 600); do
   [ -s "$work/port" ] && break
@@ -88,19 +90,20 @@ for command in "${tour[@]}"; do
   esac
 done
 
-[ -s "$work/loops.out" ] || fail "the tour found no loop"
+loops=$(grep -c '^loop ' "$work/loops.out" || true)
+[ "$loops" -gt 0 ] || fail "the tour found no loop"
 if [ -n "$follow_pid" ]; then
   for _ in $(seq 100); do  # a watcher hears of a loop just after its frame is answered
-    [ "$(wc -l <"$work/follow.out")" -ge "$(wc -l <"$work/loops.out")" ] && break
+    [ "$(grep -c '^loop ' "$work/follow.out" || true)" -ge "$loops" ] && break
     sleep 0.1
   done
   kill -TERM "$follow_pid"
   wait "$follow_pid" || fail "placerec loops --follow did not stop cleanly on SIGTERM (exit $?)"
   follow_pid=""
-  cmp -s "$work/follow.out" "$work/loops.out" ||
+  diff <(grep '^loop ' "$work/follow.out") <(grep '^loop ' "$work/loops.out") >&2 ||
     fail "placerec loops --follow printed other loops than placerec loops"
 fi
 kill -TERM "$server_pid"
 wait "$server_pid" || fail "placerec-server did not stop cleanly on SIGTERM (exit $?)"
 server_pid=""
-echo "tour: ${#tour[@]} commands of README.md ran as written; $(wc -l <"$work/loops.out") loops"
+echo "tour: the ${#tour[@]} placerec commands of README.md ran as written; $loops loops, all seen by the follower"

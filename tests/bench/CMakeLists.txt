@@ -8,7 +8,14 @@ add_executable(placerec-bench-pipeline pipeline_bench.cc)
 target_link_libraries(placerec-bench-pipeline PRIVATE placerec_flags placerec_bench_support)
 target_compile_options(placerec-bench-pipeline PRIVATE ${PLACEREC_WARNINGS})
 
-add_executable(placerec-bench-scale scale_bench.cc)
+add_executable(placerec-bench-scale
+  scale/scale_main.cc
+  scale/scenes.cc
+  scale/baseline_run.cc
+  scale/ours_run.cc
+  scale/report.cc
+  scale/process_memory.cc
+)
 target_link_libraries(placerec-bench-scale PRIVATE placerec_places placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-scale PRIVATE ${PLACEREC_WARNINGS})
 

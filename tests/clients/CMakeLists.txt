@@ -12,3 +12,9 @@ placerec_add_test(clients_test
   LABEL clients
   LIBS protobuf::libprotobuf opencv_imgcodecs)
 add_dependencies(clients_test placerec placerec-load placerec-server)
+
+# README.md's five-minute tour, run as written against a real server
+# (scripts/tour.sh); skipped (exit 77) without the shared photos.
+add_test(NAME tour_test COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/tour.sh)
+set_tests_properties(tour_test PROPERTIES LABELS clients SKIP_RETURN_CODE 77 TIMEOUT 300
+  ENVIRONMENT "BIN=$<TARGET_FILE_DIR:placerec>;PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}")
