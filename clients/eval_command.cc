@@ -12,15 +12,15 @@
 #include <vector>
 
 #include "clients/commands.h"
-#include "clients/database_flags.h"
+#include "core/flags/database_flags.h"
 #include "clients/eval_detectors.h"
 #include "clients/eval_fig6.h"
 #include "clients/eval_inputs.h"
 #include "clients/eval_ledger.h"
 #include "clients/eval_report.h"
-#include "clients/pipeline_flags.h"
+#include "core/flags/pipeline_flags.h"
 #include "clients/progress_bar.h"
-#include "core/pipeline.h"
+#include "core/segmentation/pipeline.h"
 
 namespace placerec::cli {
 namespace {

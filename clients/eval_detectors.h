@@ -11,11 +11,11 @@
 #include <vector>
 
 #include "core/evaluation.h"
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "core/scene.h"
 #include "core/sequence.h"
-#include "core/sift_database.h"
-#include "core/sift_ransac_detector.h"
+#include "core/places/sift_database.h"
+#include "core/places/sift_ransac_detector.h"
 #include "core/status.h"
 
 namespace placerec::cli {

@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "clients/eval_inputs.h"
-#include "core/pipeline.h"
-#include "core/place_database.h"
-#include "core/sift_database.h"
+#include "core/segmentation/pipeline.h"
+#include "core/places/place_database.h"
+#include "core/places/sift_database.h"
 
 namespace placerec::cli {
 

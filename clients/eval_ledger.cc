@@ -5,7 +5,7 @@
 
 #include <opencv2/calib3d.hpp>
 
-#include "core/object_matcher.h"
+#include "core/places/object_matcher.h"
 
 namespace placerec::cli {
 namespace {
