@@ -41,6 +41,18 @@ Status CheckPairsInSequence(const PairSet& pairs, std::span<const SequenceFrame>
   return Status::Ok();
 }
 
+FullPrecisionPoint FullPrecisionOnCurve(std::span<const LoopMetrics> curve) {
+  FullPrecisionPoint best;
+  for (const LoopMetrics& m : curve) {
+    // Precision is exactly 1 when nothing false was counted (ignored
+    // detections do not count); ">=" keeps the lowest threshold on ties.
+    if (m.false_detections == 0 && (!best.reached || m.recall >= best.recall)) {
+      best = FullPrecisionPoint{true, m.threshold, m.recall, m.pair_recall};
+    }
+  }
+  return best;
+}
+
 LoopEvaluator::LoopEvaluator(std::span<const SequenceFrame> frames, GroundTruth truth,
                              double min_time_gap_s)
     : truth_(std::move(truth)) {
@@ -82,11 +94,16 @@ void LoopEvaluator::FinishRates(LoopMetrics& m) {
   m.pair_recall = m.loop_pairs > 0 ? static_cast<double>(m.loop_pairs_detected) / m.loop_pairs : 0.0;
 }
 
-LoopMetrics LoopEvaluator::Evaluate(std::span<const Detection> detections, double threshold) const {
+LoopMetrics LoopEvaluator::NoneCounted(double threshold) const {
   LoopMetrics m;
   m.threshold = threshold;
   m.loop_frames = static_cast<int>(loop_frame_slot_.size());
   m.loop_pairs = static_cast<int>(loop_pairs_.size());
+  return m;
+}
+
+LoopMetrics LoopEvaluator::Evaluate(std::span<const Detection> detections, double threshold) const {
+  LoopMetrics m = NoneCounted(threshold);
   std::vector<bool> frame_seen(loop_frame_slot_.size(), false);
   PairSet pairs_seen;
   for (const Detection& d : detections) {
@@ -96,32 +113,30 @@ LoopMetrics LoopEvaluator::Evaluate(std::span<const Detection> detections, doubl
   return m;
 }
 
-FullPrecisionPoint LoopEvaluator::RecallAtFullPrecision(std::span<const Detection> detections) const {
+std::vector<LoopMetrics> LoopEvaluator::PrecisionRecallCurve(std::span<const Detection> detections) const {
   // Lowering the threshold only adds detections, so one pass in descending
   // score order visits every distinct-score threshold's counts; the metrics
   // after each group of equal scores are those of that threshold.
   std::vector<Detection> sorted(detections.begin(), detections.end());
   std::stable_sort(sorted.begin(), sorted.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
-  LoopMetrics m;
-  m.loop_frames = static_cast<int>(loop_frame_slot_.size());
-  m.loop_pairs = static_cast<int>(loop_pairs_.size());
+  LoopMetrics m = NoneCounted(0.0);
   std::vector<bool> frame_seen(loop_frame_slot_.size(), false);
   PairSet pairs_seen;
-  FullPrecisionPoint best;
+  std::vector<LoopMetrics> curve;
   for (std::size_t i = 0; i < sorted.size();) {
-    const double threshold = sorted[i].score;
-    for (; i < sorted.size() && sorted[i].score == threshold; ++i) {
+    m.threshold = sorted[i].score;
+    for (; i < sorted.size() && sorted[i].score == m.threshold; ++i) {
       Count(sorted[i], m, frame_seen, pairs_seen);
     }
     FinishRates(m);
-    // Precision is exactly 1 when nothing false was counted (ignored
-    // detections do not count); ">=" keeps the lowest threshold on ties.
-    if (m.false_detections == 0 && (!best.reached || m.recall >= best.recall)) {
-      best = FullPrecisionPoint{true, threshold, m.recall, m.pair_recall};
-    }
+    curve.push_back(m);
   }
-  return best;
+  return curve;
+}
+
+FullPrecisionPoint LoopEvaluator::RecallAtFullPrecision(std::span<const Detection> detections) const {
+  return FullPrecisionOnCurve(PrecisionRecallCurve(detections));
 }
 
 }  // namespace placerec

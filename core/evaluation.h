@@ -5,6 +5,7 @@
 //   LoopEvaluator eval(frames, GroundTruth{gt_pairs, ambiguous_pairs}, min_time_gap_s);
 //   LoopMetrics m = eval.Evaluate(detections);            // every detection
 //   FullPrecisionPoint p = eval.RecallAtFullPrecision(detections);
+//   std::vector<LoopMetrics> curve = eval.PrecisionRecallCurve(detections);
 //
 // A detection (q, m, score) is true when {m, q} is a GT pair, ignored when it
 // is an ambiguous pair (and not a GT pair), false otherwise. Recall counts
@@ -72,6 +73,11 @@ struct FullPrecisionPoint {
   double pair_recall = 0.0;  // pair recall there
 };
 
+// The best recall at precision 1 on a curve as PrecisionRecallCurve gives it
+// (thresholds descending): the lowest threshold that counts no false
+// detection; not reached when every point counts one (or there are none).
+FullPrecisionPoint FullPrecisionOnCurve(std::span<const LoopMetrics> curve);
+
 class LoopEvaluator {
  public:
   // Pair indices that are not frames of the sequence are never loops.
@@ -81,13 +87,19 @@ class LoopEvaluator {
   LoopMetrics Evaluate(std::span<const Detection> detections,
                        double threshold = -std::numeric_limits<double>::infinity()) const;
 
-  // Sweeps the threshold over every distinct detection score.
+  // One LoopMetrics per distinct detection score, highest first: the i-th is
+  // Evaluate(detections, its threshold). Empty when there are no detections.
+  std::vector<LoopMetrics> PrecisionRecallCurve(std::span<const Detection> detections) const;
+
+  // FullPrecisionOnCurve of PrecisionRecallCurve(detections).
   FullPrecisionPoint RecallAtFullPrecision(std::span<const Detection> detections) const;
 
   const GroundTruth& truth() const { return truth_; }
   const PairSet& loop_pairs() const { return loop_pairs_; }
 
  private:
+  // Nothing counted yet: the loop frame and loop pair totals at threshold.
+  LoopMetrics NoneCounted(double threshold) const;
   // Adds one counted detection to m, tracking what it detected.
   void Count(const Detection& d, LoopMetrics& m, std::vector<bool>& frame_seen,
              PairSet& pairs_seen) const;

@@ -2,7 +2,9 @@
 // out in the comments, and on the real castle-P30 ground truth.
 #include "core/evaluation.h"
 
+#include <span>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -17,6 +19,12 @@ using ::testing::HasSubstr;
 
 SequenceFrame Frame(int index, const char* robot, double time) {
   return SequenceFrame{index, std::to_string(index) + ".jpg", RobotId{robot}, time};
+}
+
+// What a LoopMetrics counted, to compare whole.
+std::tuple<int, int, int, int, int, int> Counts(const LoopMetrics& m) {
+  return {m.detections, m.true_detections, m.false_detections, m.ignored_detections, m.loop_frames_detected,
+          m.loop_pairs_detected};
 }
 
 // Six frames, min gap 60 s:
@@ -92,6 +100,61 @@ TEST_F(EvaluationTest, AFalseDetectionAtTheTopScoreLeavesNoFullPrecisionThreshol
   EXPECT_DOUBLE_EQ(p.recall, 0.0);
 }
 
+TEST_F(EvaluationTest, PrecisionRecallCurveHasAPointPerScoreHighestFirst) {
+  //  score  counted so far                    precision  recall  pair recall
+  //  0.9    true                              1          1/3     1/4
+  //  0.8    true true                         1          2/3     2/4
+  //  0.7    + ignored                         1          2/3     2/4
+  //  0.6    + false                           2/3        2/3     2/4
+  //  0.5    + true (frame 4)                  3/4        1       3/4
+  //  0.4    + true, no loop (0,1)             4/5        1       3/4
+  const std::vector<LoopMetrics> curve = eval_.PrecisionRecallCurve(detections_);
+  ASSERT_EQ(curve.size(), 6u);
+  const double threshold[] = {0.9, 0.8, 0.7, 0.6, 0.5, 0.4};
+  const double precision[] = {1, 1, 1, 2.0 / 3, 3.0 / 4, 4.0 / 5};
+  const double recall[] = {1.0 / 3, 2.0 / 3, 2.0 / 3, 2.0 / 3, 1, 1};
+  const double pair_recall[] = {0.25, 0.5, 0.5, 0.5, 0.75, 0.75};
+  for (std::size_t i = 0; i < curve.size(); ++i) {
+    SCOPED_TRACE("point " + std::to_string(i));
+    EXPECT_DOUBLE_EQ(curve[i].threshold, threshold[i]);
+    EXPECT_EQ(curve[i].detections, static_cast<int>(i) + 1);
+    EXPECT_DOUBLE_EQ(curve[i].precision, precision[i]);
+    EXPECT_DOUBLE_EQ(curve[i].recall, recall[i]);
+    EXPECT_DOUBLE_EQ(curve[i].pair_recall, pair_recall[i]);
+    EXPECT_EQ(curve[i].loop_frames, 3);
+    EXPECT_EQ(curve[i].loop_pairs, 4);
+  }
+  EXPECT_EQ(curve[2].ignored_detections, 1);
+  EXPECT_EQ(curve[3].false_detections, 1);
+}
+
+TEST_F(EvaluationTest, EveryCurvePointIsEvaluateAtItsThreshold) {
+  // Shuffled, with ties: (5,1) and (4,1) share 0.6, (1,0) and (3,2) 0.8.
+  const std::vector<Detection> d = {{5, 1, 0.6}, {1, 0, 0.8}, {2, 0, 0.9}, {4, 1, 0.6}, {3, 2, 0.8}, {5, 3, 0.2}};
+  const std::vector<LoopMetrics> curve = eval_.PrecisionRecallCurve(d);
+  ASSERT_EQ(curve.size(), 4u);  // 0.9, 0.8, 0.6, 0.2
+  for (const LoopMetrics& point : curve) {
+    SCOPED_TRACE("threshold " + std::to_string(point.threshold));
+    const LoopMetrics m = eval_.Evaluate(d, point.threshold);
+    EXPECT_EQ(Counts(point), Counts(m));
+    EXPECT_DOUBLE_EQ(point.precision, m.precision);
+    EXPECT_DOUBLE_EQ(point.recall, m.recall);
+    EXPECT_DOUBLE_EQ(point.pair_recall, m.pair_recall);
+  }
+  EXPECT_EQ(curve[1].detections, 3);  // both 0.8s join the 0.9 at once
+}
+
+TEST_F(EvaluationTest, FullPrecisionOnCurveIsTheLastPointWithoutAFalseDetection) {
+  const std::vector<LoopMetrics> curve = eval_.PrecisionRecallCurve(detections_);
+  const FullPrecisionPoint p = FullPrecisionOnCurve(curve);
+  EXPECT_TRUE(p.reached);
+  EXPECT_DOUBLE_EQ(p.threshold, curve[2].threshold);
+  EXPECT_DOUBLE_EQ(p.recall, curve[2].recall);
+  // Without its first three points every point counts the false detection.
+  EXPECT_FALSE(FullPrecisionOnCurve(std::span(curve).subspan(3)).reached);
+  EXPECT_FALSE(FullPrecisionOnCurve({}).reached);
+}
+
 TEST_F(EvaluationTest, NoDetectionsMeansPrecisionOneAndRecallZero) {
   const LoopMetrics m = eval_.Evaluate({});
   EXPECT_EQ(m.detections, 0);
@@ -99,6 +162,7 @@ TEST_F(EvaluationTest, NoDetectionsMeansPrecisionOneAndRecallZero) {
   EXPECT_DOUBLE_EQ(m.recall, 0.0);
   EXPECT_DOUBLE_EQ(m.pair_recall, 0.0);
   EXPECT_FALSE(eval_.RecallAtFullPrecision({}).reached);
+  EXPECT_TRUE(eval_.PrecisionRecallCurve({}).empty());
 }
 
 TEST_F(EvaluationTest, IgnoredDetectionsAloneKeepPrecisionOne) {
