@@ -23,11 +23,20 @@ add_library(placerec_client_support STATIC
 target_link_libraries(placerec_client_support PUBLIC placerec_proto placerec_health_proto placerec_cli_support)
 target_compile_options(placerec_client_support PRIVATE ${PLACEREC_WARNINGS})
 
+# The plots eval draws (clients/line_plot.h and the figures made with it),
+# apart so that their tests link them without the subcommands.
+add_library(placerec_plot_support STATIC
+  line_plot.cc
+  fig6_plot.cc
+  pr_curve_plot.cc
+)
+target_link_libraries(placerec_plot_support PUBLIC placerec_client_support)
+target_compile_options(placerec_plot_support PRIVATE ${PLACEREC_WARNINGS})
+
 add_executable(placerec
   placerec_main.cc
   segment_command.cc
   eval_command.cc
-  fig6_plot.cc
   progress_bar.cc
   submit_command.cc
   submit_report.cc
@@ -39,7 +48,7 @@ add_executable(placerec
   loop_drawing.cc
   health_command.cc
 )
-target_link_libraries(placerec PRIVATE placerec_client_support placerec_cli_support spdlog::spdlog)
+target_link_libraries(placerec PRIVATE placerec_plot_support placerec_client_support placerec_cli_support spdlog::spdlog)
 target_compile_options(placerec PRIVATE ${PLACEREC_WARNINGS})
 
 # placerec-load: the load generator (clients/load/).

@@ -1,6 +1,6 @@
 // The plot of Fig. 6 of the paper: query time against database size for the
 // range-tree database and the full-SIFT database, a matched and an unmatched
-// query each, drawn with OpenCV's primitives.
+// query each, drawn by clients/line_plot.h.
 #pragma once
 
 #include <string>
@@ -32,7 +32,7 @@ struct Fig6Row {
 // The four series as a line plot with axes, ticks and a legend.
 cv::Mat DrawFig6(const std::vector<Fig6Row>& rows);
 
-// DrawFig6 written as PNG; InvalidArgument when the file cannot be written.
+// DrawFig6 written as PNG; Internal with the reason when it cannot be written.
 Status WriteFig6Png(const std::string& file, const std::vector<Fig6Row>& rows);
 
 }  // namespace placerec::cli

@@ -12,3 +12,8 @@ placerec_add_test(clients_test
   LABEL clients
   LIBS protobuf::libprotobuf opencv_imgcodecs)
 add_dependencies(clients_test placerec placerec-load placerec-server)
+
+# The plots eval draws, drawn in memory and written to the temporary folder.
+placerec_add_test(plot_test
+  SOURCES line_plot_test.cc pr_curve_plot_test.cc fig6_plot_test.cc
+  LIBS placerec_plot_support opencv_imgcodecs)
