@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The loop-closing accuracy table: every shared sequence through
+# `placerec eval` beside both baselines, each one's JSON and precision-recall
+# plot saved in OUT, then one Markdown table on stdout (a row per sequence
+# and detector, scripts/accuracy_table.py).
+#
+#   scripts/accuracy.sh [OUT]    # OUT: default /tmp/placerec-accuracy
+#
+# The sequences come from $PLACEREC_DATA (default ../shared/data beside the
+# checkout); an absent one is skipped with a message. Needs build/bin/placerec
+# (scripts/build.sh) and python3. Exits 1 when an eval fails or no sequence
+# is there; the table still shows every sequence that ran.
+set -euo pipefail
+
+out=$(realpath -m -- "${1:-/tmp/placerec-accuracy}")
+data=${PLACEREC_DATA:-}
+if [[ -n $data ]]; then data=$(realpath -m -- "$data"); fi
+cd "$(dirname "$0")/.."
+data=${data:-$(realpath -m ../shared/data)}
+placerec=build/bin/placerec
+
+sequences=(strecha-768/castle-P30 strecha-768/Herz-Jesus-P25 strecha-768/fountain-P11
+           strecha-768/tour strecha-768/fleet corridor)
+
+if [[ ! -x $placerec ]]; then
+  echo "accuracy: no $placerec: build it first (scripts/build.sh)" >&2
+  exit 1
+fi
+mkdir -p -- "$out"
+
+failed=0
+reports=()
+for sequence in "${sequences[@]}"; do
+  name=$(basename "$sequence")
+  file="$data/$sequence/sequence.txt"
+  if [[ ! -f $file ]]; then
+    echo "accuracy: skipping $sequence: no $file" >&2
+    continue
+  fi
+  echo "accuracy: $sequence" >&2
+  if "$placerec" eval --sequence "$file" --baseline sift-ransac --baseline sift-db --json \
+       --pr-curve "$out/$name-pr.png" >"$out/$name.json"; then
+    reports+=("$out/$name.json")
+  else
+    echo "accuracy: eval failed on $sequence (exit $?)" >&2
+    failed=1
+  fi
+done
+
+if ((${#reports[@]} > 0)); then
+  echo "accuracy: JSON and precision-recall plots in $out" >&2
+  python3 scripts/accuracy_table.py "${reports[@]}" || failed=1
+elif ((failed == 0)); then
+  echo "accuracy: no sequence under $data" >&2
+  failed=1
+fi
+exit "$failed"
