@@ -38,11 +38,14 @@ for sequence in "${sequences[@]}"; do
     continue
   fi
   echo "accuracy: $sequence" >&2
+  # Written aside and moved in whole: a failed eval leaves no OUT/<name>.json.
   if "$placerec" eval --sequence "$file" --baseline sift-ransac --baseline sift-db --json \
-       --pr-curve "$out/$name-pr.png" >"$out/$name.json"; then
+       --pr-curve "$out/$name-pr.png" >"$out/$name.json.partial"; then
+    mv -- "$out/$name.json.partial" "$out/$name.json"
     reports+=("$out/$name.json")
   else
     echo "accuracy: eval failed on $sequence (exit $?)" >&2
+    rm -f -- "$out/$name.json.partial" "$out/$name.json"
     failed=1
   fi
 done
