@@ -12,14 +12,15 @@
 #include <vector>
 
 #include "clients/commands.h"
-#include "core/flags/database_flags.h"
 #include "clients/eval_detectors.h"
 #include "clients/eval_fig6.h"
 #include "clients/eval_inputs.h"
 #include "clients/eval_ledger.h"
 #include "clients/eval_report.h"
-#include "core/flags/pipeline_flags.h"
+#include "clients/pr_curve_plot.h"
 #include "clients/progress_bar.h"
+#include "core/flags/database_flags.h"
+#include "core/flags/pipeline_flags.h"
 #include "core/segmentation/pipeline.h"
 
 namespace placerec::cli {
@@ -132,6 +133,14 @@ class SequenceRun {
   std::map<int, SceneDescription> kept_;       // sequence index -> description, with --explain
 };
 
+Status WritePrCurve(const EvalReport& report, const std::string& file) {
+  std::vector<PrCurve> curves;
+  for (std::size_t i = 0; i < report.runs.size(); ++i) {
+    if (report.scores[i]) curves.push_back(PrCurve{report.runs[i].name, report.scores[i]->curve});
+  }
+  return WritePrCurvePng(file, report.sequence, curves);
+}
+
 int RunSequence(const EvalArgs& args, const EvalInputs& in) {
   // Opened before the run so that a bad path fails now, not after it.
   std::ofstream detections_out;
@@ -157,6 +166,10 @@ int RunSequence(const EvalArgs& args, const EvalInputs& in) {
     if (Status s = WriteDetections(args.detections, detections_out, report.runs[0].detections); !s.ok()) {
       return Fail(s.message());
     }
+  }
+  if (!args.pr_curve.empty()) {
+    if (Status s = WritePrCurve(report, args.pr_curve); !s.ok()) return Fail(s.message());
+    report.pr_curve = args.pr_curve;
   }
   if (args.json) {
     PrintJson(report);

@@ -125,7 +125,9 @@ double Median(std::vector<double> values) {
 std::optional<Scored> Score(const EvalInputs& in, const MethodRun& run, double min_gap_s) {
   if (!in.truth) return std::nullopt;
   const LoopEvaluator evaluator(in.frames, *in.truth, min_gap_s);
-  return Scored{evaluator.Evaluate(run.detections), evaluator.RecallAtFullPrecision(run.detections), {}};
+  std::vector<LoopMetrics> curve = evaluator.PrecisionRecallCurve(run.detections);
+  const FullPrecisionPoint full_precision = FullPrecisionOnCurve(curve);
+  return Scored{evaluator.Evaluate(run.detections), full_precision, std::move(curve)};
 }
 
 void PrintJson(const EvalReport& report) {

@@ -18,3 +18,8 @@ add_dependencies(clients_test placerec placerec-load placerec-server)
 add_test(NAME tour_test COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/tour.sh)
 set_tests_properties(tour_test PROPERTIES LABELS clients SKIP_RETURN_CODE 77 TIMEOUT 300
   ENVIRONMENT "BIN=$<TARGET_FILE_DIR:placerec>;PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}")
+
+# The plots eval draws, drawn in memory and written to the temporary folder.
+placerec_add_test(plot_test
+  SOURCES line_plot_test.cc pr_curve_plot_test.cc fig6_plot_test.cc
+  LIBS placerec_plot_support opencv_imgcodecs)
