@@ -13,6 +13,8 @@ void PipelineFlags::Register(CLI::App& command) {
   command.add_option("--working-side", options.working_max_side,
                      "longer side of the working image for superpixels and random walks")
       ->capture_default_str();
+  command.add_flag("--enlarge-small,!--no-enlarge-small", options.enlarge_small,
+                   "enlarge frames smaller than the working side for the segmentation");
   command.add_option("--fh-k", options.superpixels.fh_k, "Felzenszwalb-Huttenlocher scale k")
       ->capture_default_str();
   command.add_option("--fh-min-size", options.superpixels.fh_min_size,

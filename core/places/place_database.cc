@@ -47,7 +47,7 @@ const char* TraceStageName(TraceStage stage) {
     case TraceStage::kCutByMaxCandidates: return "cut by max_candidates";
     case TraceStage::kCountRatio: return "step 5: object count ratio";
     case TraceStage::kMatchedFraction: return "step 5: matched fraction";
-    case TraceStage::kGeometry: return "geometric check";
+    case TraceStage::kGeometry: return "geometric check or score";
     case TraceStage::kReported: return "reported";
   }
   return "unknown";
@@ -243,16 +243,10 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
     refused_at = TraceStage::kGeometry;
-    // Every correspondence an inlier would not reach min_score: RANSAC
-    // (the dearest part of step 5) cannot change the answer.
-    const int correspondences = static_cast<int>(match.points_query.size());
-    if (InlierShare(correspondences, m) + options_.temporal.carry * support < options_.geometry.min_score) {
-      return std::nullopt;
-    }
     const int inliers = GeometricInliers(match);
+    if (inliers < options_.geometry.min_inliers) return std::nullopt;
     loop.inliers = inliers;
     loop.score = std::min(1.0, InlierShare(inliers, m) + options_.temporal.carry * support);
-    if (inliers < options_.geometry.min_inliers || loop.score < options_.geometry.min_score) return std::nullopt;
   }
   return loop;
 }
@@ -261,18 +255,20 @@ bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) 
   return c.robot != m.robot || std::abs(c.capture_time - m.capture_time) >= options_.min_time_gap_s;
 }
 
-// The loops of the robot's last temporal.history frames, each score
-// discounted by carry once per frame between (the support of the previous
-// frame's loops is discounted once more in CompareScenes).
+// The best loop (reported or hypothesis) of each of the robot's last
+// temporal.history frames, its score discounted by carry once per frame
+// between (the previous frame's is discounted once more in CompareScenes).
+// One a frame: consecutive frames' best loops lie next to each other, and
+// each adds up to 2 window + 1 scenes to compare.
 std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
   std::vector<Loop> previous;
   const auto it = robots_.find(robot.value);
   if (it == robots_.end() || !options_.temporal.enabled) return previous;
   double discount = 1.0;
-  for (const std::vector<Loop>& loops : it->second.recent_loops) {
-    for (Loop loop : loops) {
-      loop.score *= discount;
-      previous.push_back(std::move(loop));
+  for (const std::optional<Loop>& best : it->second.recent_best) {
+    if (best) {
+      previous.push_back(*best);
+      previous.back().score *= discount;
     }
     discount *= options_.temporal.carry;
   }
@@ -307,10 +303,10 @@ double PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous, const S
   return best;
 }
 
-std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
-                                                   const std::map<SceneId, int>& votes,
-                                                   const std::vector<Loop>& previous, bool apply_time_gap,
-                                                   DecisionStats& stats, Outcomes* outcomes) const {
+PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
+                                                         const std::map<SceneId, int>& votes,
+                                                         const std::vector<Loop>& previous, bool apply_time_gap,
+                                                         DecisionStats& stats, Outcomes* outcomes) const {
   std::vector<std::pair<int, SceneId>> ranked;
   for (const auto& [scene, n] : votes) {
     const auto it = scenes_.find(scene);
@@ -345,18 +341,20 @@ std::vector<Loop> PlaceDatabase::CompareCandidates(const StoredScene& c, const Q
       if (outcomes != nullptr) outcomes->erase(scene);
     }
   }
-  std::vector<Loop> loops;
+  Compared compared;
   const FrameMatcher matcher_c(frame, options_.frame_matching);  // c's descriptors prepared once for every candidate
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
     TraceStage refused_at = TraceStage::kReported;
     const StoredScene& m = scenes_.at(scene).scene;
     std::optional<Loop> loop = CompareScenes(matcher_c, c, m, TemporalSupport(previous, m), refused_at);
-    if (outcomes != nullptr) (*outcomes)[scene] = loop ? TraceStage::kReported : refused_at;
-    if (loop) loops.push_back(std::move(*loop));
+    const bool reported = loop && (!options_.geometry.enabled || loop->score >= options_.geometry.min_score);
+    if (outcomes != nullptr) (*outcomes)[scene] = reported ? TraceStage::kReported : refused_at;
+    if (loop) (reported ? compared.loops : compared.hypotheses).push_back(std::move(*loop));
   }
-  std::stable_sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.score > b.score; });
-  return loops;
+  std::stable_sort(compared.loops.begin(), compared.loops.end(),
+                   [](const Loop& a, const Loop& b) { return a.score > b.score; });
+  return compared;
 }
 
 // Why m got no vote in step 4: the furthest any of c's probing objects got
@@ -410,8 +408,10 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   SelectIndexObjects(decision, partners);
   const std::map<SceneId, int> votes = CandidateScenes(decision, partners);
   Outcomes outcomes;
-  decision.loops = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, PreviousLoops(robot),
-                                     /*apply_time_gap=*/true, decision.stats, trace != nullptr ? &outcomes : nullptr);
+  Compared compared = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, PreviousLoops(robot),
+                                        /*apply_time_gap=*/true, decision.stats, trace != nullptr ? &outcomes : nullptr);
+  decision.loops = std::move(compared.loops);
+  decision.hypotheses = std::move(compared.hypotheses);
   if (trace != nullptr) FillTrace(decision, outcomes, *trace);
   return decision;
 }
@@ -459,8 +459,14 @@ void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
   }
   RobotState& robot = robots_[c.robot.value];
   robot.by_capture_time.emplace(c.capture_time, c.id);
-  robot.recent_loops.push_front(decision.loops);
-  while (static_cast<int>(robot.recent_loops.size()) > options_.temporal.history) robot.recent_loops.pop_back();
+  std::optional<Loop> best;
+  for (const std::vector<Loop>* loops : {&decision.loops, &decision.hypotheses}) {
+    for (const Loop& loop : *loops) {
+      if (!best || loop.score > best->score) best = loop;
+    }
+  }
+  robot.recent_best.push_front(std::move(best));
+  while (static_cast<int>(robot.recent_best.size()) > options_.temporal.history) robot.recent_best.pop_back();
   std::deque<SceneId>& recent = robot.recent;
   recent.push_back(c.id);
   while (static_cast<int>(recent.size()) > options_.recent_frames) recent.pop_front();
@@ -480,7 +486,8 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
     for (const SceneId s : seen) ++votes[s];
   }
   DecisionStats stats;
-  std::vector<Loop> loops = CompareCandidates(c, QueryFrameOf(scene), votes, {}, /*apply_time_gap=*/false, stats);
+  std::vector<Loop> loops =
+      CompareCandidates(c, QueryFrameOf(scene), votes, {}, /*apply_time_gap=*/false, stats).loops;
   if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));
   return loops;
 }

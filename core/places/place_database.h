@@ -49,8 +49,10 @@ struct GeometricCheckOptions {
   // The loop's score is its inliers as a share of m's stored descriptors (a
   // relative measure: a scene that stores 300 descriptors and one that
   // stores 1,500 are judged alike), plus its temporal support; a loop
-  // stands when the score is at least this.
-  double min_score = 0.05;
+  // stands when the score is at least this. Chosen on castle-P30 and tour:
+  // their worst false loop scores 0.065 and the true ones they find hold from
+  // 0.065 to 0.075 (0.08 loses one on each); the top of that window.
+  double min_score = 0.075;
 };
 
 // Beyond the paper: temporal consistency over a robot's consecutive frames,
@@ -142,7 +144,7 @@ enum class TraceStage {
   kCutByMaxCandidates,  // voted for, but not among the max_candidates best
   kCountRatio,          // step 5: |O_c| not close to |O_m|
   kMatchedFraction,     // step 5: too small a share of O_m re-found in c
-  kGeometry,            // the geometric check refused it
+  kGeometry,            // the geometric check refused it, or its score stayed below min_score
   kReported,            // a loop
 };
 const char* TraceStageName(TraceStage stage);
@@ -164,6 +166,12 @@ struct Decision {
   // landmark it matched ("s = s u c").
   std::vector<std::pair<ObjectKey, LandmarkId>> landmark_of;
   std::vector<Loop> loops;                     // best score first; empty for a new place
+  // Loops that passed the geometric check with a score below min_score:
+  // never reported, they support the robot's next frames (TemporalOptions:
+  // a run of weak loops onto one place adds up; castle-P30 and tour with
+  // support from reported loops only: 0.79 / 0.82, with these: 0.93 / 0.89).
+  // Not stored: after a restart a robot's support starts from its stored loops.
+  std::vector<Loop> hypotheses;
   DecisionStats stats;
 
   bool new_place() const { return loops.empty(); }
@@ -246,7 +254,7 @@ class PlaceDatabase {
   struct RobotState {
     std::deque<SceneId> recent;             // last recent_frames scenes, oldest first
     std::map<double, SceneId> by_capture_time;  // every scene of the robot (a resend is found here)
-    std::deque<std::vector<Loop>> recent_loops;  // the loops of its last temporal.history frames, newest first
+    std::deque<std::optional<Loop>> recent_best;  // the best loop of each of its last temporal.history frames, newest first
   };
   struct SceneEntry {
     StoredScene scene;
@@ -269,9 +277,13 @@ class PlaceDatabase {
   std::vector<Loop> PreviousLoops(const RobotId& robot) const;
   std::set<SceneId> TemporalCandidates(const std::vector<Loop>& previous) const;
   double TemporalSupport(const std::vector<Loop>& previous, const StoredScene& m) const;
-  std::vector<Loop> CompareCandidates(const StoredScene& c, const QueryFrame& frame,
-                                      const std::map<SceneId, int>& votes, const std::vector<Loop>& previous,
-                                      bool apply_time_gap, DecisionStats& stats, Outcomes* outcomes = nullptr) const;
+  struct Compared {
+    std::vector<Loop> loops;       // score >= min_score, best first
+    std::vector<Loop> hypotheses;  // passed the geometric check, score < min_score
+  };
+  Compared CompareCandidates(const StoredScene& c, const QueryFrame& frame, const std::map<SceneId, int>& votes,
+                             const std::vector<Loop>& previous, bool apply_time_gap, DecisionStats& stats,
+                             Outcomes* outcomes = nullptr) const;
   std::optional<Loop> CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c, const StoredScene& m,
                                     double support, TraceStage& refused_at) const;
   TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;

@@ -27,9 +27,9 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_;
 };
 
-cv::Size WorkingSize(cv::Size full, int max_side) {
+cv::Size WorkingSize(cv::Size full, int max_side, bool enlarge_small) {
   const int longer = std::max(full.width, full.height);
-  if (longer <= max_side) return full;
+  if (longer == max_side || (longer < max_side && !enlarge_small)) return full;
   const double scale = static_cast<double>(max_side) / longer;
   return cv::Size(std::max(1, static_cast<int>(std::lround(full.width * scale))),
                   std::max(1, static_cast<int>(std::lround(full.height * scale))));
@@ -143,8 +143,8 @@ Result<SceneDescription> Pipeline::Describe(const cv::Mat& bgr) {
 
   cv::Mat cylinder;
   try {
-    cv::resize(bgr, working_, WorkingSize(bgr.size(), options_.working_max_side), 0, 0,
-               cv::INTER_AREA);
+    const cv::Size working = WorkingSize(bgr.size(), options_.working_max_side, options_.enlarge_small);
+    cv::resize(bgr, working_, working, 0, 0, working.width > bgr.cols ? cv::INTER_LINEAR : cv::INTER_AREA);
     cylinder = BgrToCylinder(working_);
   } catch (const cv::Exception& e) {
     return InternalError(std::string("resizing failed: ") + e.what());

@@ -34,6 +34,12 @@ struct PipelineOptions {
   // measured to keep the grouping while cutting segmentation time 4x at
   // 768x512 (see README "Working resolution").
   int working_max_side = 384;
+  // A frame whose longer side is below working_max_side is enlarged to it
+  // for the segmentation, so that superpixels and objects are the same size
+  // relative to the frame at every resolution (the superpixel parameters
+  // are in working pixels): the corridor's 160x120 frames made 37
+  // superpixels and 1-5 salient objects at their own size.
+  bool enlarge_small = true;
   SuperpixelOptions superpixels;  // Felzenszwalb-Huttenlocher [22] by default
   SkyGroundOptions sky_ground;    // eq. (1) and (2)
   RandomWalkOptions random_walk;  // Grady [13], superpixel graph mode by default

@@ -18,6 +18,9 @@ Status SaliencyOptions::Validate() const {
     return InvalidArgumentError("saliency shares must satisfy 0 < target_share <= max_share <= 1");
   }
   if (min_objects < 0) return InvalidArgumentError("saliency min_objects must be >= 0");
+  if (!(max_keypoint_share > 0.0 && max_keypoint_share <= 1.0)) {
+    return InvalidArgumentError("saliency max_keypoint_share must be in (0, 1]");
+  }
   return Status::Ok();
 }
 
@@ -28,23 +31,32 @@ double Saliency(double area, int sift_count, double beta) {
 
 namespace {
 
-std::vector<double> RegionAreas(const SuperpixelGraph& graph, const Grouping& grouping) {
-  std::vector<double> area(grouping.region_kind.size(), 0.0);
+struct RegionSizes {
+  std::vector<double> area;
+  std::vector<int> keypoints;
+};
+
+RegionSizes SizesOf(const SuperpixelGraph& graph, const Grouping& grouping) {
+  RegionSizes sizes{std::vector<double>(grouping.region_kind.size(), 0.0),
+                    std::vector<int>(grouping.region_kind.size(), 0)};
   for (int v = 0; v < graph.size(); ++v) {
-    area[static_cast<std::size_t>(grouping.region_of[static_cast<std::size_t>(v)])] +=
-        graph.nodes[static_cast<std::size_t>(v)].area;
+    const auto r = static_cast<std::size_t>(grouping.region_of[static_cast<std::size_t>(v)]);
+    sizes.area[r] += graph.nodes[static_cast<std::size_t>(v)].area;
+    sizes.keypoints[r] += graph.nodes[static_cast<std::size_t>(v)].sift_count;
   }
-  return area;
+  return sizes;
 }
 
-// Gives every piece of an oversized object region a region of its own; the
-// emptied region ids are then compacted away.
-void SplitOversized(const SuperpixelGraph& graph, double max_area, Grouping& grouping) {
-  const std::vector<double> area = RegionAreas(graph, grouping);
+// Gives every piece of an oversized object region (over max_area, or over
+// max_keypoints) a region of its own; the emptied region ids are then
+// compacted away.
+void SplitOversized(const SuperpixelGraph& graph, double max_area, double max_keypoints, Grouping& grouping) {
+  const RegionSizes sizes = SizesOf(graph, grouping);
   std::vector<int> region_of_piece(static_cast<std::size_t>(graph.size()), -1);
   for (std::size_t v = 0; v < grouping.region_of.size(); ++v) {
     const std::size_t r = static_cast<std::size_t>(grouping.region_of[v]);
-    if (grouping.region_kind[r] != RegionKind::kObject || area[r] <= max_area) continue;
+    const bool oversized = sizes.area[r] > max_area || sizes.keypoints[r] > max_keypoints;
+    if (grouping.region_kind[r] != RegionKind::kObject || !oversized) continue;
     int& piece_region = region_of_piece[static_cast<std::size_t>(grouping.piece_of[v])];
     if (piece_region < 0) {
       piece_region = grouping.region_count();
@@ -72,6 +84,13 @@ bool Eligible(const Region& region, double image_area, const SaliencyOptions& op
          region.area <= options.max_area_fraction * image_area;
 }
 
+// The budget also holds criterion 1 in keypoints: a region that still holds
+// more than max_keypoint_share of the frame's keypoints after the split is
+// no object.
+bool EligibleForBudget(const Region& region, int frame_keypoints, double image_area, const SaliencyOptions& options) {
+  return Eligible(region, image_area, options) && region.sift_count <= options.max_keypoint_share * frame_keypoints;
+}
+
 // The frame's own threshold: the eligible regions in descending eq. (3)
 // saliency fill the budget. Eq. (3) orders regions by keypoints per pixel
 // for every beta, so they are ranked by that density directly (exp() of a
@@ -80,7 +99,7 @@ void SelectByBudget(std::vector<Region>& regions, int frame_keypoints, double im
                     const SaliencyOptions& options) {
   std::vector<std::size_t> order;
   for (std::size_t r = 0; r < regions.size(); ++r) {
-    if (Eligible(regions[r], image_area, options)) order.push_back(r);
+    if (EligibleForBudget(regions[r], frame_keypoints, image_area, options)) order.push_back(r);
   }
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return regions[a].sift_count * regions[b].area > regions[b].sift_count * regions[a].area;
@@ -102,7 +121,10 @@ void SelectByBudget(std::vector<Region>& regions, int frame_keypoints, double im
 std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
                                    const SaliencyOptions& options) {
   const double image_area = static_cast<double>(graph.image_size.area());
-  if (options.split_oversized) SplitOversized(graph, options.max_area_fraction * image_area, grouping);
+  if (options.split_oversized) {
+    const double keypoints = static_cast<double>(graph.keypoint_node.size());
+    SplitOversized(graph, options.max_area_fraction * image_area, options.max_keypoint_share * keypoints, grouping);
+  }
   std::vector<Region> regions(static_cast<std::size_t>(grouping.region_count()));
   for (std::size_t r = 0; r < regions.size(); ++r) regions[r].kind = grouping.region_kind[r];
   for (int v = 0; v < graph.size(); ++v) {

@@ -51,9 +51,16 @@ struct SaliencyOptions {
   // Criterion 1, "the objects should not be too big": a region over this
   // fraction of the image is likely occluded from another view point.
   double max_area_fraction = 0.25;
-  // A region over max_area_fraction is a surface (a wall of one colour with
-  // the objects on it), not an object: split it back into its pieces (each
-  // large superpixel with the small ones given to it) and judge those.
+  // Criterion 1 in keypoints: an object region holding more than this share
+  // of the frame's keypoints is split into its pieces as well, and the
+  // budget takes no region that still holds more, so that no single object
+  // carries the place alone (on the corridor's frames one textured wall
+  // held 43% and left room for no second object).
+  double max_keypoint_share = 0.2;
+  // A region over max_area_fraction (or max_keypoint_share) is a surface (a
+  // wall of one colour with the objects on it), not an object: split it back
+  // into its pieces (each large superpixel with the small ones given to it)
+  // and judge those.
   bool split_oversized = true;
 
   Status Validate() const;
