@@ -16,6 +16,17 @@ namespace {
   "(SELECT count(*) FROM objects o WHERE o.id >= s.id * 65536 AND o.id < (s.id + 1) * 65536 AND o.is_index = 1), " \
   "EXISTS (SELECT 1 FROM thumbnails t WHERE t.scene_id = s.id)"
 
+// A loop with both its scenes' robots and times, for ListLoops (?1 after id,
+// ?2 ?3 found-time window, ?4 robot or NULL, ?6 scene or NULL); ORDER BY and
+// LIMIT ?5 follow.
+#define PLACEREC_LOOPS_SELECT                                                                                   \
+  "SELECT l.id, l.query_scene, qr.name, qs.capture_time, l.other_scene, mr.name, ms.capture_time, l.score, "   \
+  "l.inliers, l.found_time FROM loops l "                                                                       \
+  "JOIN scenes qs ON qs.id = l.query_scene JOIN robots qr ON qr.id = qs.robot_id "                              \
+  "JOIN scenes ms ON ms.id = l.other_scene JOIN robots mr ON mr.id = ms.robot_id "                              \
+  "WHERE l.id > ?1 AND l.found_time >= ?2 AND l.found_time < ?3 AND (?4 IS NULL OR qr.name = ?4 OR mr.name = ?4) " \
+  "AND (?6 IS NULL OR l.query_scene = ?6 OR l.other_scene = ?6) "
+
 SceneSummary ReadSummary(const StatementUse& row) {
   SceneSummary s;
   s.id = SceneId{row.Int64(0)};
@@ -47,8 +58,10 @@ struct OperatorReads::Statements {
   Statement objects;
   Statement thumbnail;
   Statement loops;
+  Statement newest_loops;
   Statement loop_pairs;
   Statement counts;
+  Statement robots;
 };
 
 OperatorReads::OperatorReads(Connection& connection, std::unique_ptr<Statements> statements)
@@ -66,25 +79,32 @@ Result<OperatorReads> OperatorReads::Prepare(Connection& connection) {
       "SELECT idx, bbox_x, bbox_y, bbox_width, bbox_height, area, saliency, sift_count, is_index, landmark_scene, "
       "landmark_index FROM objects WHERE id >= ?1 AND id < ?2 ORDER BY id",
       "SELECT jpeg FROM thumbnails WHERE scene_id = ?1",
-      "SELECT l.id, l.query_scene, qr.name, qs.capture_time, l.other_scene, mr.name, ms.capture_time, l.score, "
-      "l.inliers, l.found_time FROM loops l "
-      "JOIN scenes qs ON qs.id = l.query_scene JOIN robots qr ON qr.id = qs.robot_id "
-      "JOIN scenes ms ON ms.id = l.other_scene JOIN robots mr ON mr.id = ms.robot_id "
-      "WHERE l.id > ?1 AND l.found_time >= ?2 AND l.found_time < ?3 AND (?4 IS NULL OR qr.name = ?4 OR mr.name = ?4) "
-      "ORDER BY l.id LIMIT ?5",
+      PLACEREC_LOOPS_SELECT "ORDER BY l.id LIMIT ?5",
+      PLACEREC_LOOPS_SELECT "ORDER BY l.id DESC LIMIT ?5",
       "SELECT query_index, other_index, correspondences FROM loop_pairs WHERE loop_id = ?1 ORDER BY position",
       "SELECT (SELECT count(*) FROM robots), (SELECT count(*) FROM scenes), "
       "(SELECT coalesce(sum(object_count), 0) FROM scenes), (SELECT count(*) FROM objects WHERE is_index = 1), "
       "(SELECT coalesce(sum(stored_descriptors), 0) FROM scenes), (SELECT count(*) FROM loops)",
+      // One pass over scenes and one over loops, whatever the number of robots.
+      "WITH ends(robot_id, loop_id) AS ("
+      "  SELECT s.robot_id, l.id FROM loops l JOIN scenes s ON s.id = l.query_scene "
+      "  UNION SELECT s.robot_id, l.id FROM loops l JOIN scenes s ON s.id = l.other_scene), "
+      "loop_counts(robot_id, loops) AS (SELECT robot_id, count(*) FROM ends GROUP BY robot_id), "
+      "scene_counts(robot_id, scenes, last_capture) AS "
+      "  (SELECT robot_id, count(*), max(capture_time) FROM scenes GROUP BY robot_id) "
+      "SELECT r.name, c.scenes, c.last_capture, coalesce(lc.loops, 0) FROM scene_counts c "
+      "JOIN robots r ON r.id = c.robot_id LEFT JOIN loop_counts lc ON lc.robot_id = c.robot_id "
+      "ORDER BY r.name LIMIT ?1",
   };
 #undef PLACEREC_SCENE_SUMMARY_COLUMNS
+#undef PLACEREC_LOOPS_SELECT
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
   std::vector<Statement>& s = *prepared;
-  return OperatorReads(connection, std::make_unique<Statements>(Statements{std::move(s[0]), std::move(s[1]),
-                                                                     std::move(s[2]), std::move(s[3]),
-                                                                     std::move(s[4]), std::move(s[5]),
-                                                                     std::move(s[6])}));
+  return OperatorReads(connection, std::make_unique<Statements>(Statements{
+                                       std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]),
+                                       std::move(s[4]), std::move(s[5]), std::move(s[6]), std::move(s[7]),
+                                       std::move(s[8])}));
 }
 
 Result<std::vector<ObjectSummary>> OperatorReads::Objects(SceneId id) {
@@ -159,16 +179,22 @@ Result<std::vector<LoopRecord>> OperatorReads::ListLoops(const LoopFilter& filte
   if (std::isnan(filter.since) || std::isnan(filter.until)) return InvalidArgumentError("time bounds are NaN");
   if (filter.after_id < 0) return InvalidArgumentError("after_id must be >= 0");
   if (filter.robot && filter.robot->value.empty()) return InvalidArgumentError("robot id is empty");
+  if (filter.scene && filter.scene->value <= 0) return InvalidArgumentError("scene id must be > 0");
   Result<Transaction> snapshot = Transaction::Begin(*connection_, TransactionKind::kDeferred);
   if (!snapshot.ok()) return snapshot.status();
   std::vector<LoopRecord> loops;
   {
-    StatementUse use(statements_->loops);
+    StatementUse use(filter.newest_first ? statements_->newest_loops : statements_->loops);
     use.Bind(1, filter.after_id).Bind(2, filter.since).Bind(3, filter.until).Bind(5, filter.limit);
     if (filter.robot) {
       use.Bind(4, filter.robot->value);
     } else {
       use.BindNull(4);
+    }
+    if (filter.scene) {
+      use.Bind(6, filter.scene->value);
+    } else {
+      use.BindNull(6);
     }
     for (;;) {
       Result<bool> row = use.Step();
@@ -192,6 +218,23 @@ Result<std::vector<LoopRecord>> OperatorReads::ListLoops(const LoopFilter& filte
   }
   if (Status s = snapshot->Commit(); !s.ok()) return s;
   return loops;
+}
+
+Result<std::vector<RobotSummary>> OperatorReads::ListRobots(int limit) {
+  if (Status s = CheckLimit(limit); !s.ok()) return s;
+  StatementUse use(statements_->robots);
+  use.Bind(1, limit);
+  std::vector<RobotSummary> robots;
+  for (;;) {
+    Result<bool> row = use.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return robots;
+    RobotSummary& r = robots.emplace_back();
+    r.robot = RobotId{std::string(use.Text(0))};
+    r.scenes = use.Int64(1);
+    r.last_capture_time = use.Double(2);
+    r.loops = use.Int64(3);
+  }
 }
 
 Result<StoreCounts> OperatorReads::Counts() {

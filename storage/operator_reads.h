@@ -1,4 +1,4 @@
-// The operators' reads (GetScene, ListScenes, ListLoops, Counts), each in
+// The operators' reads (GetScene, ListScenes, ListLoops, ListRobots, Counts), each in
 // one read transaction on a read-only connection: WAL gives it a snapshot
 // and it never waits for the writer.
 //
@@ -27,6 +27,7 @@ class OperatorReads {
   Result<SceneDetails> GetScene(SceneId id);
   Result<std::vector<SceneSummary>> ListScenes(const RobotId& robot, SceneId after, int limit);
   Result<std::vector<LoopRecord>> ListLoops(const LoopFilter& filter);
+  Result<std::vector<RobotSummary>> ListRobots(int limit);
   // Rows only; the file sizes are the caller's.
   Result<StoreCounts> Counts();
 

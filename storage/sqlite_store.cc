@@ -66,6 +66,11 @@ class SqliteStore final : public Store {
     return reader->operator_reads().ListLoops(filter);
   }
 
+  Result<std::vector<RobotSummary>> ListRobots(int limit) override {
+    storage::ReadPool::Lease reader = readers_->Acquire();
+    return reader->operator_reads().ListRobots(limit);
+  }
+
   Result<StoreCounts> Counts() override {
     Result<StoreCounts> counts = [&] {
       storage::ReadPool::Lease reader = readers_->Acquire();

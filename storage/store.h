@@ -87,13 +87,23 @@ struct SceneDetails {
   std::vector<std::uint8_t> thumbnail_jpeg;  // empty when none was stored
 };
 
+// A robot as operators see it (the web view's robots table).
+struct RobotSummary {
+  RobotId robot;
+  std::int64_t scenes = 0;         // its stored scenes
+  double last_capture_time = 0.0;  // its latest stored scene's capture time, seconds
+  std::int64_t loops = 0;          // loops either of whose scenes is its (a loop inside the robot counts once)
+};
+
 // Which loops to list. A loop matches a robot when either of its scenes is that robot's.
 struct LoopFilter {
   std::optional<RobotId> robot;                                       // any robot when unset
+  std::optional<SceneId> scene;                                       // only loops either of whose scenes is this one
   double since = -std::numeric_limits<double>::infinity();           // found_time >= since
   double until = std::numeric_limits<double>::infinity();            // found_time < until
   std::int64_t after_id = 0;                                          // only ids > after_id (paging, WatchLoops catch-up)
   int limit = 100;                                                    // at most this many, ascending id
+  bool newest_first = false;                                          // descending id: the newest `limit` of them
 };
 
 struct StoreCounts {
@@ -136,6 +146,8 @@ class Store {
   // A robot's scenes with id > after, ascending, at most limit.
   virtual Result<std::vector<SceneSummary>> ListScenes(const RobotId& robot, SceneId after, int limit) = 0;
   virtual Result<std::vector<LoopRecord>> ListLoops(const LoopFilter& filter) = 0;
+  // The robots with a stored scene, by robot id, at most limit.
+  virtual Result<std::vector<RobotSummary>> ListRobots(int limit) = 0;
   virtual Result<StoreCounts> Counts() = 0;
 
   // Blocks until everything queued is committed; later writes still work.

@@ -1,5 +1,5 @@
 // The SQLite store on real files: every record type written and read back
-// exactly (ForEachDecision, GetScene, ListScenes, ListLoops, Counts), bad
+// exactly (ForEachDecision, GetScene, ListScenes, ListLoops, ListRobots, Counts), bad
 // input refused with nothing written, a failing frame inside a group
 // commit, the writer queue bound, a locked database, Flush, the WAL kept
 // bounded.
@@ -248,12 +248,45 @@ TEST_F(SqliteStoreTest, ListsPageAndFilter) {
   LoopFilter nobody;
   nobody.robot = RobotId{"nobody"};
   EXPECT_TRUE(loop_ids(nobody).empty());
+  LoopFilter of_scene;
+  of_scene.scene = SceneId{1};  // the earlier end of 3 -> 1 and 4 -> 1
+  EXPECT_EQ(loop_ids(of_scene), (std::vector<std::int64_t>{1, 2}));
+  of_scene.scene = SceneId{6};  // the closing end of 6 -> 2
+  EXPECT_EQ(loop_ids(of_scene), (std::vector<std::int64_t>{3}));
+  of_scene.scene = SceneId{5};
+  EXPECT_TRUE(loop_ids(of_scene).empty());
+  LoopFilter newest;
+  newest.newest_first = true;
+  newest.limit = 2;
+  EXPECT_EQ(loop_ids(newest), (std::vector<std::int64_t>{3, 2}));
+  newest.after_id = 2;
+  EXPECT_EQ(loop_ids(newest), (std::vector<std::int64_t>{3}));
   LoopFilter bad;
   bad.limit = 0;
   EXPECT_EQ(store->ListLoops(bad).status().code(), StatusCode::kInvalidArgument);
   bad = LoopFilter{};
   bad.since = std::nan("");
   EXPECT_EQ(store->ListLoops(bad).status().code(), StatusCode::kInvalidArgument);
+  bad = LoopFilter{};
+  bad.scene = SceneId{0};
+  EXPECT_EQ(store->ListLoops(bad).status().code(), StatusCode::kInvalidArgument);
+
+  // Robots: a has scenes 1, 3, 5 (latest at 50 s) and loops 1, 2; b has 2, 4, 6 and loops 2, 3.
+  Result<std::vector<RobotSummary>> robots = store->ListRobots(100);
+  ASSERT_TRUE(robots.ok()) << robots.status().ToString();
+  ASSERT_EQ(robots->size(), 2u);
+  EXPECT_EQ((*robots)[0].robot, RobotId{"a"});
+  EXPECT_EQ((*robots)[0].scenes, 3);
+  EXPECT_DOUBLE_EQ((*robots)[0].last_capture_time, 50.0);
+  EXPECT_EQ((*robots)[0].loops, 2);
+  EXPECT_EQ((*robots)[1].robot, RobotId{"b"});
+  EXPECT_EQ((*robots)[1].scenes, 3);
+  EXPECT_DOUBLE_EQ((*robots)[1].last_capture_time, 60.0);
+  EXPECT_EQ((*robots)[1].loops, 2);
+  Result<std::vector<RobotSummary>> first = store->ListRobots(1);
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(first->size(), 1u);
+  EXPECT_EQ(store->ListRobots(0).status().code(), StatusCode::kInvalidArgument);
 }
 
 TEST_F(SqliteStoreTest, BadInputIsRefusedAndWritesNothing) {
