@@ -1,4 +1,18 @@
 # server/: thin gRPC glue around core and storage (architecture.md).
+# The web view's HTTP: Debian's cpp-httplib, built with OpenSSL (pkg-config only).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+
+# The page's files compiled in (server/web_assets.h).
+set(web_sources ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
+                ${CMAKE_CURRENT_SOURCE_DIR}/web/app.css)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets_data.cc
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets_data.cc -P ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_assets.cmake
+  DEPENDS ${web_sources} ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_assets.cmake
+  COMMENT "Embedding the web view's page")
+
 add_library(placerec_server_lib STATIC
   server_options.cc
   validation.cc
@@ -11,11 +25,18 @@ add_library(placerec_server_lib STATIC
   service.cc
   stream_frames_reactor.cc
   watch_loops_reactor.cc
+  server_stats.cc
+  web_request.cc
+  web_json.cc
+  web_assets.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/web_assets_data.cc
+  web_routes.cc
+  web_server.cc
 )
 target_link_libraries(placerec_server_lib
   PUBLIC placerec_core placerec_storage placerec_proto gRPC::grpc++ prometheus-cpp::core prometheus-cpp::pull
          spdlog::spdlog
-  PRIVATE placerec_cli_support)
+  PRIVATE placerec_cli_support PkgConfig::HTTPLIB)
 target_compile_definitions(placerec_server_lib PUBLIC PLACEREC_VERSION="${PROJECT_VERSION}")
 target_compile_options(placerec_server_lib PRIVATE ${PLACEREC_WARNINGS})
 

@@ -112,6 +112,21 @@ void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResp
   }
 }
 
+void ToProto(const ServerStats& stats, v1::GetStatsResponse* out) {
+  out->set_scenes(stats.counts.scenes);
+  out->set_objects(stats.counts.objects);
+  out->set_index_objects(stats.counts.index_objects);
+  out->set_descriptors(stats.counts.descriptors);
+  out->set_robots(stats.counts.robots);
+  out->set_loops(stats.counts.loops);
+  out->set_landmarks(static_cast<std::int64_t>(stats.index.landmarks));
+  out->set_index_memory_bytes(static_cast<std::int64_t>(stats.index.memory_bytes));
+  out->set_database_bytes(stats.database_bytes());
+  out->set_uptime_s(stats.uptime_s);
+  out->set_queued_frames(stats.frames_in_flight);
+  out->set_worker_threads(stats.worker_threads);
+}
+
 LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id) {
   LoopFilter filter;
   if (!request.robot_id().empty()) filter.robot = RobotId{request.robot_id()};

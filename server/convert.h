@@ -12,6 +12,7 @@
 #include "core/status.h"
 #include "placerec/v1/placerec.pb.h"
 #include "server/frame_processor.h"
+#include "server/server_stats.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -30,6 +31,8 @@ void ToProto(const FrameTimings& timings, v1::StageTimings* out);
 void ToProto(const FrameOutcome& outcome, v1::SubmitImageResponse* out);
 void ToProto(const QueryOutcome& outcome, v1::QueryPlaceResponse* out);
 void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResponse* out);
+// The figures only; the limits and the version are the handler's.
+void ToProto(const ServerStats& stats, v1::GetStatsResponse* out);
 
 // A ListLoops request as a store filter (after_id from the page token).
 LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id);

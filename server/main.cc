@@ -20,6 +20,7 @@
 #include "server/credentials.h"
 #include "server/server_options.h"
 #include "server/service.h"
+#include "server/web_server.h"
 
 namespace placerec::server {
 namespace {
@@ -80,6 +81,18 @@ void SetServing(grpc::Server& server, bool serving) {
   health->SetServingStatus(kServiceName, serving);
 }
 
+// The web view when --http-listen asks for it (null when not), serving.
+Result<std::unique_ptr<WebServer>> StartWebView(const ServerOptions& options, ServiceContext& context) {
+  if (options.http_listen.empty()) return std::unique_ptr<WebServer>();
+  Result<std::unique_ptr<WebServer>> web = WebServer::Start(options, context);
+  if (!web.ok()) return web;
+  spdlog::info("web view on {}", (*web)->url());
+  if (!options.http_port_file.empty()) {
+    if (Status s = WritePortFile(options.http_port_file, (*web)->address()); !s.ok()) spdlog::error("{}", s.ToString());
+  }
+  return web;
+}
+
 int Serve(const ServerOptions& options) {
   Result<std::unique_ptr<Store>> store = OpenSqliteStore(options.store);
   if (!store.ok()) {
@@ -134,6 +147,13 @@ int Serve(const ServerOptions& options) {
     processor.Shutdown(Clock::now());
     return kExitFailure;
   }
+  Result<std::unique_ptr<WebServer>> web = StartWebView(options, context);
+  if (!web.ok()) {
+    spdlog::critical("{}", web.status().ToString());
+    server->Shutdown();
+    processor.Shutdown(Clock::now());
+    return kExitFailure;
+  }
   SetServing(*server, true);
   const std::string address = BoundAddress(options.listen, port);
   spdlog::info("placerec-server {} serving on {} ({}), metrics on port {}, database {}: {} scenes, {} objects, {} loops "
@@ -151,6 +171,7 @@ int Serve(const ServerOptions& options) {
   spdlog::info("{}: shutting down (grace {:.1f} s)", signal_number == SIGTERM ? "SIGTERM" : "SIGINT",
                options.shutdown_grace_s);
   SetServing(*server, false);
+  web->reset();
   feed.Close();
   const auto grace = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.shutdown_grace_s));
   processor.Shutdown(Clock::now() + grace);

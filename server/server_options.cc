@@ -4,6 +4,7 @@
 
 #include "clients/database_flags.h"
 #include "clients/pipeline_flags.h"
+#include "server/web_server.h"
 
 namespace placerec::server {
 namespace {
@@ -13,6 +14,10 @@ void AddNetworkFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--port-file", o.port_file, "Write the bound HOST:PORT here once serving");
   app.add_option("--metrics-listen", o.metrics_listen, "Prometheus /metrics address; empty turns metrics off")
       ->capture_default_str();
+  app.add_option("--http-listen", o.http_listen,
+                 "Serve the operators' web view on HOST:PORT (a bare PORT is 127.0.0.1:PORT); off when empty");
+  app.add_option("--http-port-file", o.http_port_file, "Write the web view's bound HOST:PORT here once serving");
+  app.add_option("--http-threads", o.http_threads, "Web view requests served at once")->capture_default_str();
   app.add_flag("--reflection", o.reflection, "Serve gRPC server reflection");
   app.add_flag("--insecure", o.insecure, "Serve plaintext without TLS (logged as a warning)");
   app.add_option("--tls-cert", o.tls.cert_file, "Server certificate chain, PEM")->check(CLI::ExistingFile);
@@ -75,6 +80,11 @@ Status ServerOptions::Validate() const {
   }
   if (!(max_future_skew_s >= 0.0)) return InvalidArgumentError("--max-future-skew must be >= 0");
   if (watch_buffer < 1) return InvalidArgumentError("--watch-buffer must be >= 1");
+  if (!http_listen.empty()) {
+    if (Status s = ParseHttpListen(http_listen).status(); !s.ok()) return s;
+  }
+  if (!http_port_file.empty() && http_listen.empty()) return InvalidArgumentError("--http-port-file needs --http-listen");
+  if (http_threads < 1 || http_threads > 64) return InvalidArgumentError("--http-threads must be in [1, 64]");
   if (!(shutdown_grace_s >= 0.0)) return InvalidArgumentError("--shutdown-grace must be >= 0");
   if (insecure == !tls.cert_file.empty()) {
     return InvalidArgumentError("give either --tls-cert and --tls-key, or --insecure (plaintext) explicitly");

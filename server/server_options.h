@@ -29,6 +29,9 @@ struct ServerOptions {
   std::string listen = "127.0.0.1:50051";   // gRPC address; loopback by default
   std::string port_file;                    // when set: "HOST:PORT\n" written there once serving (tests use port 0)
   std::string metrics_listen = "127.0.0.1:9464";  // Prometheus /metrics; empty turns it off
+  std::string http_listen;                  // the operators' web view (HOST:PORT, or PORT for 127.0.0.1); empty: off
+  std::string http_port_file;               // when set: the web view's "HOST:PORT\n" written there once serving
+  int http_threads = 8;                     // web requests served at once: a page keeps 1-2 busy, a burst of pictures 6
   bool reflection = false;                  // gRPC server reflection (grpcurl, grpc_cli)
   bool insecure = false;                    // plaintext without TLS; must be asked for explicitly
   TlsOptions tls;

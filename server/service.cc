@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/convert.h"
+#include "server/server_stats.h"
 #include "server/stream_frames_reactor.h"
 #include "server/watch_loops_reactor.h"
 
@@ -194,30 +195,17 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServer
   if (Status s = context_.authorizer.Authorize(*call, Rpc::kGetStats); !s.ok()) {
     return Reject(context_, call, "GetStats", start, s);
   }
-  const Result<StoreCounts> counts = context_.store.Counts();
+  const Result<ServerStats> stats = ReadServerStats(context_);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
-  if (counts.ok()) {
-    const PlaceDatabaseStats index = context_.database.stats();
-    context_.metrics.RecordIndex(index);
-    response->set_scenes(counts->scenes);
-    response->set_objects(counts->objects);
-    response->set_index_objects(counts->index_objects);
-    response->set_descriptors(counts->descriptors);
-    response->set_robots(counts->robots);
-    response->set_loops(counts->loops);
-    response->set_landmarks(static_cast<std::int64_t>(index.landmarks));
-    response->set_index_memory_bytes(static_cast<std::int64_t>(index.memory_bytes));
-    response->set_database_bytes(counts->file_bytes + counts->wal_bytes + counts->descriptor_file_bytes);
-    response->set_uptime_s(SecondsSince(context_.started));
-    response->set_queued_frames(context_.processor.in_flight());
-    response->set_worker_threads(context_.processor.worker_threads());
+  if (stats.ok()) {
+    ToProto(*stats, response);
     v1::Limits* limits = response->mutable_limits();
     limits->set_max_message_bytes(context_.max_message_bytes);
     limits->set_max_image_side(context_.limits.image.max_side);
     limits->set_max_image_pixels(context_.limits.image.max_pixels);
     response->set_version(PLACEREC_VERSION);
   }
-  FinishUnary(context_, reactor, "GetStats", start, ToGrpcStatus(counts.status()));
+  FinishUnary(context_, reactor, "GetStats", start, ToGrpcStatus(stats.status()));
   return reactor;
 }
 

@@ -1,0 +1,18 @@
+#include "server/server_stats.h"
+
+namespace placerec::server {
+
+Result<ServerStats> ReadServerStats(ServiceContext& context) {
+  Result<StoreCounts> counts = context.store.Counts();
+  if (!counts.ok()) return counts.status();
+  ServerStats stats;
+  stats.counts = *counts;
+  stats.index = context.database.stats();
+  context.metrics.RecordIndex(stats.index);
+  stats.uptime_s = std::chrono::duration<double>(Clock::now() - context.started).count();
+  stats.frames_in_flight = context.processor.in_flight();
+  stats.worker_threads = context.processor.worker_threads();
+  return stats;
+}
+
+}  // namespace placerec::server
