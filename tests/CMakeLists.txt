@@ -28,6 +28,7 @@ add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(server)
 add_subdirectory(clients)
+add_subdirectory(web)
 add_subdirectory(bench)
 add_subdirectory(fuzz)
 

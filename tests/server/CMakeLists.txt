@@ -1,5 +1,6 @@
-add_library(placerec_server_test_support STATIC server_test_support.cc)
-target_link_libraries(placerec_server_test_support PUBLIC placerec_test_support placerec_proto GTest::gtest)
+add_library(placerec_server_test_support STATIC server_test_support.cc web_test_support.cc)
+target_link_libraries(placerec_server_test_support PUBLIC placerec_test_support placerec_proto GTest::gtest
+  PRIVATE PkgConfig::HTTPLIB)
 target_compile_options(placerec_server_test_support PRIVATE ${PLACEREC_WARNINGS})
 
 # Real placerec-server processes on 127.0.0.1 (tests/server_process.h).
@@ -27,3 +28,11 @@ add_dependencies(observability_test placerec-server)
 # The frame path without gRPC, in one process (what TSan checks of the server's threads).
 placerec_add_test(frame_processor_test SOURCES frame_processor_test.cc LABEL server
   LIBS placerec_server_lib placerec_storage_test_support)
+
+# The web view's request checks, JSON and listen address, without a server.
+placerec_add_test(web_request_test SOURCES web_request_test.cc LIBS placerec_server_lib protobuf::libprotobuf)
+# The web view over HTTP against a real server: the JSON against the gRPC
+# answers, bad input, tokens and roles, TLS and mTLS.
+placerec_add_test(web_test SOURCES web_test.cc ../clients/json_lines.cc LABEL server
+  LIBS placerec_server_test_support PkgConfig::HTTPLIB protobuf::libprotobuf)
+add_dependencies(web_test placerec-server)
