@@ -23,6 +23,7 @@ const state = {
   backoff: BACKOFF_MS[0],
   locked: false,            // waiting for a token
   timers: new Map(),        // task name -> its next run
+  runs: new Map(),          // task name -> the function that runs it (every)
 };
 
 class HttpError extends Error {
@@ -160,18 +161,36 @@ async function refreshRobots() {
   document.querySelector('#robots tbody').replaceChildren(...rows);
 }
 
+// Runs task now and every ms after it ends; refreshNow() runs it early (once
+// more after the current run when one is going on).
 function every(name, ms, task) {
+  const job = { busy: false, again: false };
   const run = async () => {
+    clearTimeout(state.timers.get(name));
     if (state.locked) return;
+    if (job.busy) {
+      job.again = true;
+      return;
+    }
+    job.busy = true;
+    let refused = false;
     try {
       await task();
     } catch (error) {
-      if (handleError(error)) return;
+      refused = handleError(error);
+    } finally {
+      job.busy = false;
     }
-    if (!state.locked) state.timers.set(name, setTimeout(run, ms));
+    if (refused || state.locked) return;
+    state.timers.set(name, setTimeout(run, job.again ? 0 : ms));
+    job.again = false;
   };
+  state.runs.set(name, run);
   run();
 }
+
+// New loops came: the header and the robots table follow at once.
+function refreshNow() { state.runs.forEach((run) => run()); }
 
 // ---- scenes and pictures ----
 
@@ -271,9 +290,9 @@ function loopCard(loop) {
     el('h3', {}, `Loop ${loop.loop_id}: `, sceneLink(loop.scene_id, loop.robot_id), ' is the place of ',
       sceneLink(m.scene_id, m.robot_id)),
     figure,
-    el('p', { class: 'facts' }, `score ${m.score.toFixed(2)}, ${m.inliers} inliers, ${objects} matched; ` +
-      `found ${formatTime(loop.found_time_us)}, captured ${formatTime(loop.capture_time_us)} and ` +
-      `${formatTime(m.capture_time_us)}`));
+    el('p', { class: 'facts' }, `Score ${m.score.toFixed(2)}, ${m.inliers} inliers, ${objects} matched. ` +
+      `Found ${formatTime(loop.found_time_us)}; captured ${formatTime(m.capture_time_us)} (left) and ` +
+      `${formatTime(loop.capture_time_us)} (right).`));
   drawLoop(figure, loop).catch((error) => {
     if (!handleError(error)) figure.replaceChildren(el('p', { class: 'error' }, `No picture: ${error.message}`));
   });
@@ -288,7 +307,10 @@ function addLoop(loop, fresh) {
   if (feed.querySelector(`article[data-loop-id="${loop.loop_id}"]`)) return;
   feed.querySelector(':scope > .empty')?.remove();
   const card = loopCard(loop);
-  if (fresh) card.classList.add('new');
+  if (fresh) {
+    card.classList.add('new');
+    card.addEventListener('animationend', () => card.classList.remove('new'), { once: true });
+  }
   const later = [...feed.children].find((c) => Number(c.dataset.loopId) < loop.loop_id);
   feed.insertBefore(card, later || null);
   while (feed.children.length > MAX_CARDS) feed.lastElementChild.remove();
@@ -305,6 +327,7 @@ async function pollLoops() {
   for (;;) {
     const { loops } = await getJson(`/api/loops?after=${state.cursor}&limit=${PAGE}`);
     loops.forEach((loop) => addLoop(loop, true));
+    if (loops.length > 0) refreshNow();
     if (loops.length < PAGE) return;
   }
 }

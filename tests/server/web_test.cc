@@ -5,6 +5,7 @@
 // port's certificates.
 #include <httplib.h>
 #include <netinet/in.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -252,7 +253,9 @@ TEST(WebTest, BadInputGetsAShort4xxAndChangesNothing) {
     EXPECT_EQ(reply.status, status) << path.substr(0, 80) << ": " << reply.error << reply.body;
     EXPECT_LT(reply.body.size(), 400u) << path.substr(0, 80);
     EXPECT_EQ(reply.body.find("root:"), std::string::npos) << path;
-    if (status != 414) EXPECT_FALSE(Text(Object(JsonObject(reply.body), "error"), "message").empty()) << path;
+    if (status != 414) {
+      EXPECT_FALSE(Text(Object(JsonObject(reply.body), "error"), "message").empty()) << path;
+    }
   }
   for (const char* method : {"POST", "PUT", "DELETE", "OPTIONS"}) {
     for (const char* path : {"/", "/api/stats", "/api/scenes/1", "/api/loops"}) {
@@ -262,7 +265,7 @@ TEST(WebTest, BadInputGetsAShort4xxAndChangesNothing) {
     }
   }
   EXPECT_EQ(RawExchange(server.http_port(), "GARBAGE\r\n\r\n"), "HTTP/1.1 400 Bad Request");
-  EXPECT_EQ(RawExchange(server.http_port(), "GET /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n"),
+  EXPECT_EQ(RawExchange(server.http_port(), "POST /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n"),
             "HTTP/1.1 413 Payload Too Large");
 
   const v1::GetStatsResponse after = Stats(*stub);
@@ -315,6 +318,7 @@ TEST(WebTest, EveryDataRequestNeedsAnOperatorToken) {
 }
 
 TEST(WebTest, ServesTlsAndMutualTlsWithTheGrpcCertificates) {
+  signal(SIGPIPE, SIG_IGN);  // a refused handshake closes the socket under the client's write
   TempDir dir;
   TestCertificates certs;
   const std::string error = MakeTestCertificates(dir.path(), certs);

@@ -45,13 +45,19 @@ std::set<long long> StoredLoops(v1::PlaceRecognition::Stub& stub) {
   return ids;
 }
 
-// The stored thumbnail's width and height, decoded.
-std::pair<int, int> ThumbnailSize(v1::PlaceRecognition::Stub& stub, long long scene) {
+// The stored thumbnail's width and height, decoded (GetScene with `token` when set).
+std::pair<int, int> ThumbnailSize(v1::PlaceRecognition::Stub& stub, long long scene, const std::string& token) {
   v1::GetSceneRequest request;
   request.set_scene_id(scene);
   request.set_include_thumbnail(true);
   v1::GetSceneResponse response;
-  EXPECT_TRUE(stub.GetScene(ContextWithDeadline(10).get(), request, &response).ok());
+  std::unique_ptr<grpc::ClientContext> context = ContextWithDeadline(10);
+  if (!token.empty()) context->AddMetadata("authorization", "Bearer " + token);
+  const grpc::Status status = stub.GetScene(context.get(), request, &response);
+  if (!status.ok() || response.thumbnail_jpeg().empty()) {
+    ADD_FAILURE() << "GetScene " << scene << ": " << status.error_message();
+    return {0, 0};
+  }
   const std::vector<std::uint8_t> jpeg(response.thumbnail_jpeg().begin(), response.thumbnail_jpeg().end());
   const cv::Mat image = cv::imdecode(jpeg, cv::IMREAD_COLOR);
   return {image.cols, image.rows};
@@ -65,6 +71,11 @@ class BrowserTest : public ::testing::Test {
     chromium_ = *chromium;
     frames_ = LoadSequence(kCastle);
     if (frames_.empty()) GTEST_SKIP() << "shared data absent: " << kCastle << " (set PLACEREC_DATA)";
+    // Captured in the last ten minutes, as a robot's frames would be (the
+    // sequence's times start at 0), so that the page shows today's times.
+    const double start = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() -
+                         600.0;
+    for (SequenceFrame& frame : frames_) frame.time += start;
   }
 
   // Streams frames [from, to) of the castle, one stream, and returns the loops they closed.
@@ -104,7 +115,8 @@ class BrowserTest : public ::testing::Test {
   }
 
   // Every loop picture on the page is a loaded image of its stored thumbnail's size.
-  void ExpectPicturesLoaded(CdpBrowser& browser, v1::PlaceRecognition::Stub& stub, int cards) {
+  void ExpectPicturesLoaded(CdpBrowser& browser, v1::PlaceRecognition::Stub& stub, int cards,
+                            const std::string& token = {}) {
     const Result<Value> pictures = browser.Evaluate(
         "[...document.querySelectorAll('#loops article.loop .pair img.thumb')]"
         ".map(i => [Number(i.dataset.sceneId), i.naturalWidth, i.naturalHeight, i.complete, i.width])");
@@ -114,7 +126,7 @@ class BrowserTest : public ::testing::Test {
     for (const Value& v : pictures->list_value().values()) {
       const auto& f = v.list_value().values();
       const long long scene = static_cast<long long>(f[0].number_value());
-      if (!sizes.contains(scene)) sizes[scene] = ThumbnailSize(stub, scene);
+      if (!sizes.contains(scene)) sizes[scene] = ThumbnailSize(stub, scene, token);
       EXPECT_TRUE(f[3].bool_value()) << "scene " << scene << "'s picture did not load";
       EXPECT_EQ(static_cast<int>(f[1].number_value()), sizes[scene].first) << "scene " << scene;
       EXPECT_EQ(static_cast<int>(f[2].number_value()), sizes[scene].second) << "scene " << scene;
@@ -133,11 +145,9 @@ TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
   ASSERT_TRUE(server.Start({"--db", db})) << server.log();
 
   // Before the page opens: the frames up to the first loop.
-  int next = 25;
-  std::set<long long> before = Stream(server.address(), 0, next);
-  const std::set<long long> first = StreamUntilLoop(server.address(), next);
-  before.insert(first.begin(), first.end());
-  ASSERT_FALSE(before.empty()) << "castle-P30 closed no loop by frame " << next;
+  int next = 0;
+  const std::set<long long> before = StreamUntilLoop(server.address(), next);
+  ASSERT_FALSE(before.empty()) << "castle-P30 closed no loop";
 
   CdpBrowser browser;
   ASSERT_TRUE(browser.Start(chromium_, dir.path()).ok()) << browser.log();
@@ -196,6 +206,10 @@ TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
   EXPECT_TRUE(browser.WaitFor("document.getElementById('connection').dataset.state == 'live'", seconds(10)));
   ExpectPicturesLoaded(browser, *stub, static_cast<int>(all.size()));
 
+  // The screenshot of the README: the header caught up, the new cards' highlight faded.
+  EXPECT_TRUE(browser.WaitFor("document.getElementById('stat-loops').textContent == '" + std::to_string(all.size()) +
+                                  "' && document.querySelectorAll('#loops .loop.new').length == 0",
+                              seconds(10)));
   ASSERT_TRUE(browser.Evaluate("window.scrollTo(0, 0)").ok());
   const fs::path screenshot = ArtefactDir() / "web-view.png";
   ASSERT_TRUE(browser.Screenshot(screenshot).ok());
@@ -219,11 +233,9 @@ TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
   WebServerProcess server(dir.path());
   // The frames go in without tokens; the view is then opened on a server with them.
   ASSERT_TRUE(server.Start({"--db", db})) << server.log();
-  int next = 25;
-  std::set<long long> loops = Stream(server.address(), 0, next);
-  const std::set<long long> first = StreamUntilLoop(server.address(), next);
-  loops.insert(first.begin(), first.end());
-  ASSERT_FALSE(loops.empty());
+  int next = 0;
+  const std::set<long long> loops = StreamUntilLoop(server.address(), next);
+  ASSERT_FALSE(loops.empty()) << "castle-P30 closed no loop";
   ASSERT_EQ(server.Terminate(), 0) << server.log();
   const fs::path tokens = dir.path() / "tokens";
   {
@@ -238,6 +250,7 @@ TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
   const std::string url = "http://" + server.http_address() + "/";
   ASSERT_TRUE(browser.Navigate(url).ok());
   const std::string asks = "!document.getElementById('token-form').hidden && "
+                           "getComputedStyle(document.getElementById('view')).display == 'none' && "
                            "document.getElementById('connection').dataset.state == 'locked'";
   ASSERT_TRUE(browser.WaitFor(asks, seconds(10))) << "no token: the page should ask for one";
   EXPECT_EQ(Count(browser, "document.querySelectorAll('#loops article.loop').length"), 0);
@@ -260,7 +273,7 @@ TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
       << "cards drawn: " << Count(browser, kCardsDrawn) << " of " << loops.size();
   EXPECT_EQ(CardIds(browser), loops);
   std::unique_ptr<v1::PlaceRecognition::Stub> stub = Connect(server.address());
-  ExpectPicturesLoaded(browser, *stub, static_cast<int>(loops.size()));
+  ExpectPicturesLoaded(browser, *stub, static_cast<int>(loops.size()), kOperatorToken);
 
   // Kept for the tab: a reload does not ask again; another tab does.
   ASSERT_TRUE(browser.Navigate(url).ok());
