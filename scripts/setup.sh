@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package placerec needs to build, run and test.
 # Idempotent and non-interactive; run as root (or through sudo).
+# libcpp-httplib-dev: the web view's HTTP server (server/web_server.h);
+# chromium and a font: the web view's browser test (tests/web/), headless.
 set -euo pipefail
 
 packages=(
@@ -12,6 +14,8 @@ packages=(
   libspdlog-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   prometheus-cpp-dev
+  libcpp-httplib-dev
+  chromium fonts-dejavu-core
   clang-14 libclang-rt-14-dev
   openssl python3
 )
