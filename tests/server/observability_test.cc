@@ -1,17 +1,14 @@
 // What operators and load balancers look at: the health service, the
 // Prometheus endpoint, and a caller's deadline honoured (a frame whose
 // caller has gone is dropped, not stored).
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <regex>
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/server/server_test_support.h"
+#include "tests/server/web_test_support.h"
 #include "tests/test_data.h"
 
 namespace placerec::testing {
@@ -25,21 +22,7 @@ int MetricsPort(const std::string& log) {
 
 // GET /metrics over a plain socket to 127.0.0.1.
 std::string FetchMetrics(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string reply;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0) {
-    const std::string request = "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
-    if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
-      char buffer[4096];
-      for (ssize_t n; (n = read(fd, buffer, sizeof(buffer))) > 0;) reply.append(buffer, static_cast<std::size_t>(n));
-    }
-  }
-  close(fd);
-  return reply;
+  return RawHttpExchange(port, "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n");
 }
 
 TEST(Observability, HealthMetricsAndDeadlines) {

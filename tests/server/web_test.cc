@@ -4,11 +4,8 @@
 // operator RPCs', and the HTTP port serves TLS and mutual TLS with the gRPC
 // port's certificates.
 #include <httplib.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <map>
@@ -198,22 +195,10 @@ TEST(WebTest, JsonIsWhatTheOperatorRpcsAnswer) {
   EXPECT_EQ(server.Terminate(), 0) << server.log();
 }
 
-// A request line no HTTP parser accepts, over a raw socket: the status line answered.
-std::string RawExchange(int port, const std::string& bytes) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string answer;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0 &&
-      write(fd, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size())) {
-    char buffer[512];
-    const ssize_t n = read(fd, buffer, sizeof(buffer));
-    if (n > 0) answer.assign(buffer, static_cast<std::size_t>(n));
-  }
-  close(fd);
-  return answer.substr(0, answer.find("\r\n"));
+// The status line the server answers bytes no HTTP client would send with.
+std::string StatusLine(int port, const std::string& bytes) {
+  const std::string reply = RawHttpExchange(port, bytes);
+  return reply.substr(0, reply.find("\r\n"));
 }
 
 TEST(WebTest, BadInputGetsAShort4xxAndChangesNothing) {
@@ -264,8 +249,8 @@ TEST(WebTest, BadInputGetsAShort4xxAndChangesNothing) {
       EXPECT_EQ(reply.Header("Allow"), "GET, HEAD");
     }
   }
-  EXPECT_EQ(RawExchange(server.http_port(), "GARBAGE\r\n\r\n"), "HTTP/1.1 400 Bad Request");
-  EXPECT_EQ(RawExchange(server.http_port(), "POST /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n"),
+  EXPECT_EQ(StatusLine(server.http_port(), "GARBAGE\r\n\r\n"), "HTTP/1.1 400 Bad Request");
+  EXPECT_EQ(StatusLine(server.http_port(), "POST /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n"),
             "HTTP/1.1 413 Payload Too Large");
 
   const v1::GetStatsResponse after = Stats(*stub);

@@ -54,6 +54,11 @@ inline HttpReply HttpGet(const std::string& address, const std::string& path, co
   return HttpRequest("GET", address, path, token);
 }
 
+// Writes `request` as it is to 127.0.0.1:port over a plain socket and
+// returns all that comes back until the server closes (at most 5 s): for
+// requests no HTTP client would send.
+std::string RawHttpExchange(int port, const std::string& request);
+
 // The loop ids in a stream's answers.
 std::set<long long> LoopIdsOf(const std::vector<v1::FrameResult>& results);
 

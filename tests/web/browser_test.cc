@@ -134,24 +134,31 @@ class BrowserTest : public ::testing::Test {
     }
   }
 
+  // A fresh server on a fresh database with the castle's frames up to its first loop.
+  std::set<long long> StartWithFirstLoop() {
+    if (!server_.Start({"--db", db_})) {
+      ADD_FAILURE() << server_.log();
+      return {};
+    }
+    return StreamUntilLoop(server_.address(), next_);
+  }
+
   std::string chromium_;
   std::vector<SequenceFrame> frames_;
+  TempDir dir_;
+  const std::string db_ = (dir_.path() / "p.db").string();
+  WebServerProcess server_{dir_.path()};
+  int next_ = 0;  // the castle's next frame to stream
 };
 
 TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
-  TempDir dir;
-  const std::string db = (dir.path() / "p.db").string();
-  WebServerProcess server(dir.path());
-  ASSERT_TRUE(server.Start({"--db", db})) << server.log();
-
   // Before the page opens: the frames up to the first loop.
-  int next = 0;
-  const std::set<long long> before = StreamUntilLoop(server.address(), next);
+  const std::set<long long> before = StartWithFirstLoop();
   ASSERT_FALSE(before.empty()) << "castle-P30 closed no loop";
 
   CdpBrowser browser;
-  ASSERT_TRUE(browser.Start(chromium_, dir.path()).ok()) << browser.log();
-  const std::string url = "http://" + server.http_address() + "/";
+  ASSERT_TRUE(browser.Start(chromium_, dir_.path()).ok()) << browser.log();
+  const std::string url = "http://" + server_.http_address() + "/";
   const auto opened = std::chrono::steady_clock::now();
   ASSERT_TRUE(browser.Navigate(url).ok()) << browser.log();
   ASSERT_TRUE(browser.WaitFor(std::string(kCardsDrawn) + " == " + std::to_string(before.size()), seconds(30)))
@@ -169,19 +176,19 @@ TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
   ASSERT_EQ(robots->list_value().values_size(), 1);
   const auto& row = robots->list_value().values(0).list_value().values();
   EXPECT_EQ(row[0].string_value(), "r1");
-  EXPECT_EQ(row[1].string_value(), std::to_string(next));  // frames stored
+  EXPECT_EQ(row[1].string_value(), std::to_string(next_));  // frames stored
   EXPECT_EQ(row[3].string_value(), std::to_string(before.size()));
   EXPECT_TRUE(browser.WaitFor("document.getElementById('stat-loops').textContent == '" +
                                   std::to_string(before.size()) + "'", seconds(10)));
   EXPECT_TRUE(browser.WaitFor("document.getElementById('stat-robots').textContent == '1'", seconds(10)));
   EXPECT_EQ(CardIds(browser), before);
-  std::unique_ptr<v1::PlaceRecognition::Stub> stub = Connect(server.address());
+  std::unique_ptr<v1::PlaceRecognition::Stub> stub = Connect(server_.address());
   ExpectPicturesLoaded(browser, *stub, static_cast<int>(before.size()));
 
   // A loop found after the page loaded appears without a reload.
   std::set<long long> all = before;
-  const std::set<long long> live = StreamUntilLoop(server.address(), next);
-  ASSERT_FALSE(live.empty()) << "no loop after frame " << next;
+  const std::set<long long> live = StreamUntilLoop(server_.address(), next_);
+  ASSERT_FALSE(live.empty()) << "no loop after frame " << next_;
   all.insert(live.begin(), live.end());
   ASSERT_TRUE(browser.WaitFor(std::string(kCardsDrawn) + " == " + std::to_string(all.size()), seconds(15)))
       << "cards drawn: " << Count(browser, kCardsDrawn) << " of " << all.size();
@@ -190,14 +197,14 @@ TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
 
   // The server restarts on the same port; the page notices, reconnects, and
   // shows the loops found since, each once.
-  const int http_port = server.http_port();
-  ASSERT_EQ(server.Terminate(), 0) << server.log();
+  const int http_port = server_.http_port();
+  ASSERT_EQ(server_.Terminate(), 0) << server_.log();
   EXPECT_TRUE(browser.WaitFor("document.getElementById('connection').dataset.state == 'retrying'", seconds(10)));
-  ASSERT_TRUE(server.Start({"--db", db, "--http-listen", "127.0.0.1:" + std::to_string(http_port)})) << server.log();
-  const std::set<long long> after = Stream(server.address(), next, static_cast<int>(frames_.size()));
-  ASSERT_FALSE(after.empty()) << "no loop in frames " << next << "-" << frames_.size() - 1;
+  ASSERT_TRUE(server_.Start({"--db", db_, "--http-listen", "127.0.0.1:" + std::to_string(http_port)})) << server_.log();
+  const std::set<long long> after = Stream(server_.address(), next_, static_cast<int>(frames_.size()));
+  ASSERT_FALSE(after.empty()) << "no loop in frames " << next_ << "-" << frames_.size() - 1;
   all.insert(after.begin(), after.end());
-  stub = Connect(server.address());
+  stub = Connect(server_.address());
   ASSERT_EQ(StoredLoops(*stub), all);
   ASSERT_TRUE(browser.WaitFor(std::string(kCardsDrawn) + " == " + std::to_string(all.size()), seconds(30)))
       << "cards drawn: " << Count(browser, kCardsDrawn) << " of " << all.size();
@@ -224,30 +231,25 @@ TEST_F(BrowserTest, ListsRobotsAndLoopsLiveAcrossARestart) {
   const fs::path scene_shot = ArtefactDir() / "web-view-scene.png";
   ASSERT_TRUE(browser.Screenshot(scene_shot).ok());
   std::cout << "screenshot: " << scene_shot.string() << "\n";
-  EXPECT_EQ(server.Terminate(), 0) << server.log();
+  EXPECT_EQ(server_.Terminate(), 0) << server_.log();
 }
 
 TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
-  TempDir dir;
-  const std::string db = (dir.path() / "p.db").string();
-  WebServerProcess server(dir.path());
   // The frames go in without tokens; the view is then opened on a server with them.
-  ASSERT_TRUE(server.Start({"--db", db})) << server.log();
-  int next = 0;
-  const std::set<long long> loops = StreamUntilLoop(server.address(), next);
+  const std::set<long long> loops = StartWithFirstLoop();
   ASSERT_FALSE(loops.empty()) << "castle-P30 closed no loop";
-  ASSERT_EQ(server.Terminate(), 0) << server.log();
-  const fs::path tokens = dir.path() / "tokens";
+  ASSERT_EQ(server_.Terminate(), 0) << server_.log();
+  const fs::path tokens = dir_.path() / "tokens";
   {
     std::ofstream out(tokens);
     out << kOperatorToken << " night-shift operator\n" << kRobotToken << " r1 robot\n";
   }
   chmod(tokens.c_str(), 0600);
-  ASSERT_TRUE(server.Start({"--db", db, "--tokens", tokens.string()})) << server.log();
+  ASSERT_TRUE(server_.Start({"--db", db_, "--tokens", tokens.string()})) << server_.log();
 
   CdpBrowser browser;
-  ASSERT_TRUE(browser.Start(chromium_, dir.path()).ok()) << browser.log();
-  const std::string url = "http://" + server.http_address() + "/";
+  ASSERT_TRUE(browser.Start(chromium_, dir_.path()).ok()) << browser.log();
+  const std::string url = "http://" + server_.http_address() + "/";
   ASSERT_TRUE(browser.Navigate(url).ok());
   const std::string asks = "!document.getElementById('token-form').hidden && "
                            "getComputedStyle(document.getElementById('view')).display == 'none' && "
@@ -272,7 +274,7 @@ TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
   ASSERT_TRUE(browser.WaitFor(std::string(kCardsDrawn) + " == " + std::to_string(loops.size()), seconds(30)))
       << "cards drawn: " << Count(browser, kCardsDrawn) << " of " << loops.size();
   EXPECT_EQ(CardIds(browser), loops);
-  std::unique_ptr<v1::PlaceRecognition::Stub> stub = Connect(server.address());
+  std::unique_ptr<v1::PlaceRecognition::Stub> stub = Connect(server_.address());
   ExpectPicturesLoaded(browser, *stub, static_cast<int>(loops.size()), kOperatorToken);
 
   // Kept for the tab: a reload does not ask again; another tab does.
@@ -281,7 +283,7 @@ TEST_F(BrowserTest, WithTokensOnlyAnOperatorSeesIt) {
   ASSERT_TRUE(browser.OpenPage().ok());
   ASSERT_TRUE(browser.Navigate(url).ok());
   EXPECT_TRUE(browser.WaitFor(asks, seconds(10))) << "a new tab should ask for the token again";
-  EXPECT_EQ(server.Terminate(), 0) << server.log();
+  EXPECT_EQ(server_.Terminate(), 0) << server_.log();
 }
 
 }  // namespace
