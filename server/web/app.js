@@ -12,6 +12,7 @@ const MAX_CARDS = 100;           // loop cards kept in the feed
 const PAGE = 100;                // loops asked for per poll
 const BACKOFF_MS = [500, 10000]; // retry delay: from, doubling up to
 const GAP = 8;                   // pixels between the two pictures of a loop
+const MAX_CACHED = 400;          // scenes (and pictures) kept: the cards' and a few more
 const TOKEN_KEY = 'placerec-operator-token';
 const SVG = 'http://www.w3.org/2000/svg';
 
@@ -79,6 +80,7 @@ function lock(message) {
   state.timers.forEach(clearTimeout);
   state.timers.clear();
   document.getElementById('view').hidden = true;
+  document.getElementById('scene-view').hidden = true;
   document.getElementById('token-form').hidden = false;
   document.getElementById('token-error').textContent = message;
   setConnection('locked', 'token needed');
@@ -194,25 +196,31 @@ function refreshNow() { state.runs.forEach((run) => run()); }
 
 // ---- scenes and pictures ----
 
-function sceneOf(id) {
-  if (!state.scenes.has(id)) {
-    const promise = getJson(`/api/scenes/${id}`);
-    promise.catch(() => state.scenes.delete(id));  // asked again next time
-    state.scenes.set(id, promise);
+// The cached promise for key, or a new one from make(); a failed one is
+// asked again next time, and the oldest entries go beyond MAX_CACHED.
+function cached(cache, key, make, forget = () => {}) {
+  if (!cache.has(key)) {
+    const promise = make();
+    promise.catch(() => cache.delete(key));
+    cache.set(key, promise);
+    for (const [old, value] of cache) {
+      if (cache.size <= MAX_CACHED) break;
+      cache.delete(old);
+      value.then(forget, () => {});
+    }
   }
-  return state.scenes.get(id);
+  return cache.get(key);
 }
 
+function sceneOf(id) { return cached(state.scenes, id, () => getJson(`/api/scenes/${id}`)); }
+
+// A blob: URL of the scene's thumbnail (an <img src> could not send the token).
 function thumbnailUrl(scene) {
-  const id = scene.scene_id;
-  if (!state.thumbnails.has(id)) {
-    const promise = request(`/api/scenes/${id}/thumbnail.jpg`)
+  return cached(state.thumbnails, scene.scene_id,
+    () => request(`/api/scenes/${scene.scene_id}/thumbnail.jpg`)
       .then((response) => response.blob())
-      .then((blob) => URL.createObjectURL(blob));
-    promise.catch(() => state.thumbnails.delete(id));
-    state.thumbnails.set(id, promise);
-  }
-  return state.thumbnails.get(id);
+      .then((blob) => URL.createObjectURL(blob)),
+    (url) => URL.revokeObjectURL(url));
 }
 
 async function thumbnailImage(scene) {
