@@ -250,7 +250,8 @@ TEST(WebTest, BadInputGetsAShort4xxAndChangesNothing) {
     }
   }
   EXPECT_EQ(StatusLine(server.http_port(), "GARBAGE\r\n\r\n"), "HTTP/1.1 400 Bad Request");
-  EXPECT_EQ(StatusLine(server.http_port(), "POST /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n"),
+  EXPECT_EQ(StatusLine(server.http_port(), "POST /api/stats HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n" +
+                                               std::string(100000, 'x')),
             "HTTP/1.1 413 Payload Too Large");
 
   const v1::GetStatsResponse after = Stats(*stub);

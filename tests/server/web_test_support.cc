@@ -64,7 +64,7 @@ HttpReply HttpRequest(const std::string& method, const std::string& address, con
 
 std::string RawHttpExchange(int port, const std::string& request) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  const timeval timeout{5, 0};
+  const timeval timeout{10, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
   sockaddr_in address{};
   address.sin_family = AF_INET;

@@ -55,7 +55,8 @@ inline HttpReply HttpGet(const std::string& address, const std::string& path, co
 }
 
 // Writes `request` as it is to 127.0.0.1:port over a plain socket and
-// returns all that comes back until the server closes (at most 5 s): for
+// returns all that comes back until the server closes (or is silent for
+// 10 s): for
 // requests no HTTP client would send.
 std::string RawHttpExchange(int port, const std::string& request);
 
