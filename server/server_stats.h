@@ -6,7 +6,7 @@
 // Thread-safe (as the store, the database and the processor are).
 #pragma once
 
-#include "core/place_database.h"
+#include "core/places/place_database.h"
 #include "core/status.h"
 #include "server/service_context.h"
 #include "storage/store.h"
