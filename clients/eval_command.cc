@@ -5,6 +5,7 @@
 // same frames (clients/eval_detectors.h); --explain adds the recall ledger;
 // --pr-curve draws the detectors' precision-recall curves. With --fig6 PREFIX
 // it measures query times against database size instead (the paper's Fig. 6).
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -138,7 +139,9 @@ Status WritePrCurve(const EvalReport& report, const std::string& file) {
   for (std::size_t i = 0; i < report.runs.size(); ++i) {
     if (report.scores[i]) curves.push_back(PrCurve{report.runs[i].name, report.scores[i]->curve});
   }
-  return WritePrCurvePng(file, report.sequence, curves);
+  // Titled by the sequence's folder (castle-P30, tour, ...), not its whole path.
+  const std::string name = std::filesystem::path(report.sequence).parent_path().filename().string();
+  return WritePrCurvePng(file, "precision-recall: " + (name.empty() ? report.sequence : name), curves);
 }
 
 int RunSequence(const EvalArgs& args, const EvalInputs& in) {

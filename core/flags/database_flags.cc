@@ -57,6 +57,9 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_option("--temporal-history", o.temporal.history,
                      "temporal support: the robot's last frames whose loops count")
       ->capture_default_str();
+  command.add_option("--min-support-inliers", o.temporal.min_support_inliers,
+                     "temporal support: fewest RANSAC inliers of an unreported loop kept as support")
+      ->capture_default_str();
   command.add_option("--temporal-carry", o.temporal.carry,
                      "temporal support: share of the previous loop's score a supported loop adds")
       ->capture_default_str();

@@ -73,9 +73,10 @@ Status PlaceDatabaseOptions::Validate() const {
   }
   if (temporal.window < 0) return InvalidArgumentError("temporal window must be >= 0");
   if (temporal.history < 1) return InvalidArgumentError("temporal history must be >= 1");
+  if (temporal.min_support_inliers < 4) return InvalidArgumentError("temporal min_support_inliers must be >= 4");
   if (!(temporal.carry >= 0.0 && temporal.carry < 1.0)) return InvalidArgumentError("temporal carry must be in [0, 1)");
-  if (geometry.ransac_threshold_px <= 0.0) {
-    return InvalidArgumentError("geometry ransac_threshold_px must be > 0");
+  if (!(geometry.ransac_threshold > 0.0 && geometry.ransac_threshold < 0.1)) {
+    return InvalidArgumentError("geometry ransac_threshold must be in (0, 0.1)");
   }
   return Status::Ok();
 }
@@ -205,16 +206,17 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   return votes;
 }
 
-int PlaceDatabase::GeometricInliers(const FrameMatch& match) const {
+int PlaceDatabase::GeometricInliers(const FrameMatch& match, cv::Size image_size) const {
   const GeometricCheckOptions& g = options_.geometry;
+  const double threshold = g.ransac_threshold * std::max(image_size.width, image_size.height);
   if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
   try {
     cv::Mat mask;
     const cv::Mat model =
         g.model == GeometricCheckOptions::Model::kHomography
-            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, g.ransac_threshold_px, mask)
+            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, threshold, mask)
             : cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC,
-                                     g.ransac_threshold_px, 0.99, mask);
+                                     threshold, 0.99, mask);
     // When RANSAC finds no model OpenCV leaves the mask unwritten: count nothing then.
     return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
   } catch (const cv::Exception&) {
@@ -243,8 +245,8 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
     refused_at = TraceStage::kGeometry;
-    const int inliers = GeometricInliers(match);
-    if (inliers < options_.geometry.min_inliers) return std::nullopt;
+    const int inliers = GeometricInliers(match, c.image_size);
+    if (inliers < std::min(options_.geometry.min_inliers, options_.temporal.min_support_inliers)) return std::nullopt;
     loop.inliers = inliers;
     loop.score = std::min(1.0, InlierShare(inliers, m) + options_.temporal.carry * support);
   }
@@ -348,7 +350,8 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
     TraceStage refused_at = TraceStage::kReported;
     const StoredScene& m = scenes_.at(scene).scene;
     std::optional<Loop> loop = CompareScenes(matcher_c, c, m, TemporalSupport(previous, m), refused_at);
-    const bool reported = loop && (!options_.geometry.enabled || loop->score >= options_.geometry.min_score);
+    const bool reported = loop && (!options_.geometry.enabled || (loop->score >= options_.geometry.min_score &&
+                                                                   loop->inliers >= options_.geometry.min_inliers));
     if (outcomes != nullptr) (*outcomes)[scene] = reported ? TraceStage::kReported : refused_at;
     if (loop) (reported ? compared.loops : compared.hypotheses).push_back(std::move(*loop));
   }

@@ -44,8 +44,15 @@ struct GeometricCheckOptions {
   // looser step-5 thresholds below let through on tour (core/README.md).
   bool enabled = true;
   enum class Model { kFundamental, kHomography } model = Model::kHomography;
-  double ransac_threshold_px = 3.0;  // RANSAC inlier distance, full-resolution pixels
-  int min_inliers = 8;               // fewest RANSAC inliers for the loop to stand at all
+  // RANSAC inlier distance as a share of the current frame's longer side:
+  // 3 px at 768 px. A fixed 3 px is 2% of a 160x120 frame, where chance
+  // homographies then gather a dozen inliers (the corridor's false loops).
+  double ransac_threshold = 0.004;
+  // Fewest RANSAC inliers for a loop to be reported: a floor under the
+  // relative score for frames that store few descriptors (the corridor's
+  // 160x120 frames store ~90: at 8 one chance loop stood there, at 10 none;
+  // castle-P30 and tour lose a true loop frame each at 12).
+  int min_inliers = 10;
   // The loop's score is its inliers as a share of m's stored descriptors (a
   // relative measure: a scene that stores 300 descriptors and one that
   // stores 1,500 are judged alike), plus its temporal support; a loop
@@ -70,6 +77,9 @@ struct TemporalOptions {
   // first; a loop k frames back counts carry^k of its score, so one frame
   // that missed the place does not break a run.
   int history = 3;
+  // Fewest RANSAC inliers for a loop below the reporting thresholds to be
+  // kept as support (castle-P30 with 12: 0.86; with 8: 0.93).
+  int min_support_inliers = 8;
 };
 
 // Step 5's matching of a candidate's stored descriptors with every
@@ -288,7 +298,7 @@ class PlaceDatabase {
                                     double support, TraceStage& refused_at) const;
   TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;
   void FillTrace(const Decision& decision, const Outcomes& outcomes, DecisionTrace& trace) const;
-  int GeometricInliers(const FrameMatch& match) const;
+  int GeometricInliers(const FrameMatch& match, cv::Size image_size) const;
 
   const PlaceDatabaseOptions options_;
   mutable std::shared_mutex mutex_;

@@ -86,7 +86,7 @@ int GeometricInliers(const SceneMatch& match) {
   try {
     cv::Mat mask;
     const cv::Mat model = cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC,
-                                                 g.ransac_threshold_px, 0.99, mask);
+                                                 g.ransac_threshold * 768.0, 0.99, mask);
     return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
   } catch (const cv::Exception&) {
     return 0;

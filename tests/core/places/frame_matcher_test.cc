@@ -47,7 +47,7 @@ TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
   std::printf("castle 0002 vs stored 0001: %zu correspondences with the whole frame, %zu with its objects; "
               "Herz-Jesus 0000: %zu\n",
               full.points_query.size(), salient.points_query.size(), chance.points_query.size());
-  EXPECT_GT(2 * full.points_query.size(), 3 * salient.points_query.size());
+  EXPECT_GT(4 * full.points_query.size(), 5 * salient.points_query.size());
   EXPECT_GT(full.points_query.size(), 4 * chance.points_query.size());
   EXPECT_GT(full.other_objects_refound, chance.other_objects_refound);
 

@@ -99,6 +99,10 @@ int CountKind(const SceneDescription& scene, RegionKind kind) {
 SceneDescription DescribeOrDie(const cv::Mat& image, RandomWalkGraphMode mode) {
   PipelineOptions options;
   options.random_walk.mode = mode;
+  // These scenes test the grouping: each drawn object holds a third or more
+  // of the keypoints, which the saliency stage's keypoint split
+  // (SaliencyOptions::max_keypoint_share) would cut into its pieces.
+  options.saliency.max_keypoint_share = 1.0;
   EXPECT_TRUE(options.Validate().ok());
   Pipeline pipeline(options);
   Result<SceneDescription> scene = pipeline.Describe(image);
