@@ -39,7 +39,7 @@ for sequence in "${sequences[@]}"; do
   fi
   echo "accuracy: $sequence" >&2
   # Written aside and moved in whole: a failed eval leaves no OUT/<name>.json.
-  if "$placerec" eval --sequence "$file" --baseline sift-ransac --baseline sift-db --json \
+  if "$placerec" eval --sequence "$file" --baseline sift-ransac --baseline sift-db --explain --json \
        --pr-curve "$out/$name-pr.png" >"$out/$name.json.partial"; then
     mv -- "$out/$name.json.partial" "$out/$name.json"
     reports+=("$out/$name.json")

@@ -308,7 +308,8 @@ double PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous, const S
 PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
                                                          const std::map<SceneId, int>& votes,
                                                          const std::vector<Loop>& previous, bool apply_time_gap,
-                                                         DecisionStats& stats, Outcomes* outcomes) const {
+                                                         int extra_candidates, DecisionStats& stats,
+                                                         Outcomes* outcomes) const {
   std::vector<std::pair<int, SceneId>> ranked;
   for (const auto& [scene, n] : votes) {
     const auto it = scenes_.find(scene);
@@ -325,13 +326,14 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
     return a.first > b.first || (a.first == b.first && a.second < b.second);
   });
-  if (ranked.size() > static_cast<std::size_t>(options_.max_candidates)) {
+  const std::size_t limit = static_cast<std::size_t>(options_.max_candidates + extra_candidates);
+  if (ranked.size() > limit) {
     if (outcomes != nullptr) {
-      for (std::size_t i = static_cast<std::size_t>(options_.max_candidates); i < ranked.size(); ++i) {
+      for (std::size_t i = limit; i < ranked.size(); ++i) {
         (*outcomes)[ranked[i].second] = TraceStage::kCutByMaxCandidates;
       }
     }
-    ranked.resize(static_cast<std::size_t>(options_.max_candidates));
+    ranked.resize(limit);
   }
   // The scenes next to the previous frame's loops are compared too, votes or
   // not: the range tree may miss a place the previous frame already found.
@@ -412,7 +414,8 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   const std::map<SceneId, int> votes = CandidateScenes(decision, partners);
   Outcomes outcomes;
   Compared compared = CompareCandidates(decision.scene, QueryFrameOf(scene), votes, PreviousLoops(robot),
-                                        /*apply_time_gap=*/true, decision.stats, trace != nullptr ? &outcomes : nullptr);
+                                        /*apply_time_gap=*/true, /*extra_candidates=*/0, decision.stats,
+                                        trace != nullptr ? &outcomes : nullptr);
   decision.loops = std::move(compared.loops);
   decision.hypotheses = std::move(compared.hypotheses);
   if (trace != nullptr) FillTrace(decision, outcomes, *trace);
@@ -489,8 +492,15 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
     for (const SceneId s : seen) ++votes[s];
   }
   DecisionStats stats;
-  std::vector<Loop> loops =
-      CompareCandidates(c, QueryFrameOf(scene), votes, {}, /*apply_time_gap=*/false, stats).loops;
+  // A query ranks, it does not decide: every candidate that passes the
+  // geometric check, whatever its score, and max_results more candidates
+  // compared than a decision would (with no time gap, the query's own
+  // neighbours in time take candidate slots).
+  Compared compared =
+      CompareCandidates(c, QueryFrameOf(scene), votes, {}, /*apply_time_gap=*/false, max_results, stats);
+  std::vector<Loop> loops = std::move(compared.loops);
+  loops.insert(loops.end(), compared.hypotheses.begin(), compared.hypotheses.end());
+  std::stable_sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.score > b.score; });
   if (loops.size() > static_cast<std::size_t>(max_results)) loops.resize(static_cast<std::size_t>(max_results));
   return loops;
 }

@@ -241,8 +241,9 @@ class PlaceDatabase {
   void AdoptDescriptorMemory(ExternalDescriptorMemory memory);
 
   // The candidate places for an image, ranked by score, at most max_results;
-  // every salient object probes the range tree and no time gap applies.
-  // Writes nothing.
+  // every salient object probes the range tree, no time gap applies, and
+  // every candidate that passes the geometric check is ranked, below
+  // min_score too (a query ranks, it does not decide). Writes nothing.
   Result<std::vector<Loop>> Query(const SceneDescription& scene, int max_results) const;
 
   // A copy of a stored scene that owns its descriptors, or nullopt.
@@ -291,9 +292,11 @@ class PlaceDatabase {
     std::vector<Loop> loops;       // score >= min_score, best first
     std::vector<Loop> hypotheses;  // passed the geometric check, score < min_score
   };
+  // Compares the max_candidates + extra_candidates best-voted scenes and
+  // the temporal candidates.
   Compared CompareCandidates(const StoredScene& c, const QueryFrame& frame, const std::map<SceneId, int>& votes,
-                             const std::vector<Loop>& previous, bool apply_time_gap, DecisionStats& stats,
-                             Outcomes* outcomes = nullptr) const;
+                             const std::vector<Loop>& previous, bool apply_time_gap, int extra_candidates,
+                             DecisionStats& stats, Outcomes* outcomes = nullptr) const;
   std::optional<Loop> CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c, const StoredScene& m,
                                     double support, TraceStage& refused_at) const;
   TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;
