@@ -278,9 +278,10 @@ std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
 }
 
 // The scenes of each previous loop's robot at most `window` scenes from the
-// scene it closed on, in capture order.
-std::set<SceneId> PlaceDatabase::TemporalCandidates(const std::vector<Loop>& previous) const {
-  std::set<SceneId> near;
+// scene it closed on, in capture order, each with the best score of a
+// previous loop it lies next to: the temporal candidates and their support.
+std::map<SceneId, double> PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous) const {
+  std::map<SceneId, double> support;
   for (const Loop& p : previous) {
     const auto robot = robots_.find(p.robot.value);
     if (robot == robots_.end()) continue;
@@ -291,18 +292,12 @@ std::set<SceneId> PlaceDatabase::TemporalCandidates(const std::vector<Loop>& pre
     for (int k = 0; k < options_.temporal.window && lo != order.begin(); ++k) --lo;
     auto hi = at;
     for (int k = 0; k <= options_.temporal.window && hi != order.end(); ++k) ++hi;
-    for (auto it = lo; it != hi; ++it) near.insert(it->second);
+    for (auto it = lo; it != hi; ++it) {
+      double& best = support[it->second];
+      best = std::max(best, p.score);
+    }
   }
-  return near;
-}
-
-// The best score of a previous loop onto a scene within `window` scenes of m.
-double PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous, const StoredScene& m) const {
-  double best = 0.0;
-  for (const Loop& p : previous) {
-    if (p.robot == m.robot && TemporalCandidates({p}).contains(m.id)) best = std::max(best, p.score);
-  }
-  return best;
+  return support;
 }
 
 PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, const QueryFrame& frame,
@@ -337,7 +332,9 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   }
   // The scenes next to the previous frame's loops are compared too, votes or
   // not: the range tree may miss a place the previous frame already found.
-  for (const SceneId scene : TemporalCandidates(previous)) {
+  const std::map<SceneId, double> support = TemporalSupport(previous);
+  for (const auto& entry : support) {
+    const SceneId scene = entry.first;
     const auto it = scenes_.find(scene);
     if (scene == c.id || it == scenes_.end() || (apply_time_gap && !FarEnoughInTime(c, it->second.scene))) continue;
     if (std::none_of(ranked.begin(), ranked.end(), [&](const auto& r) { return r.second == scene; })) {
@@ -351,7 +348,9 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
     ++stats.compared;
     TraceStage refused_at = TraceStage::kReported;
     const StoredScene& m = scenes_.at(scene).scene;
-    std::optional<Loop> loop = CompareScenes(matcher_c, c, m, TemporalSupport(previous, m), refused_at);
+    const auto supported = support.find(scene);
+    std::optional<Loop> loop =
+        CompareScenes(matcher_c, c, m, supported == support.end() ? 0.0 : supported->second, refused_at);
     const bool reported = loop && (!options_.geometry.enabled || (loop->score >= options_.geometry.min_score &&
                                                                    loop->inliers >= options_.geometry.min_inliers));
     if (outcomes != nullptr) (*outcomes)[scene] = reported ? TraceStage::kReported : refused_at;

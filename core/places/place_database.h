@@ -286,8 +286,7 @@ class PlaceDatabase {
   using Outcomes = std::map<SceneId, TraceStage>;
   // The robot's previous frame's loops: what temporal support is read from.
   std::vector<Loop> PreviousLoops(const RobotId& robot) const;
-  std::set<SceneId> TemporalCandidates(const std::vector<Loop>& previous) const;
-  double TemporalSupport(const std::vector<Loop>& previous, const StoredScene& m) const;
+  std::map<SceneId, double> TemporalSupport(const std::vector<Loop>& previous) const;
   struct Compared {
     std::vector<Loop> loops;       // score >= min_score, best first
     std::vector<Loop> hypotheses;  // passed the geometric check, score < min_score
