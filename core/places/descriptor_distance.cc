@@ -190,6 +190,21 @@ void DescriptorRows::Append(const cv::Mat& descriptors) {
   rows_ = rows;
 }
 
+void DescriptorRows::AppendRow(const DescriptorRows& other, int row) {
+  const int padded = (rows_ + 1 + kRowPadding - 1) / kRowPadding * kRowPadding;
+  values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
+  squared_norms_.resize(static_cast<std::size_t>(padded), 0);
+  std::copy_n(other.row(row), kDescriptorLength, values_.data() + static_cast<std::size_t>(rows_) * kDescriptorLength);
+  squared_norms_[static_cast<std::size_t>(rows_)] = other.squared_norms()[row];
+  ++rows_;
+}
+
+void DescriptorRows::Reserve(int rows) {
+  const int padded = (rows + kRowPadding - 1) / kRowPadding * kRowPadding;
+  values_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
+  squared_norms_.reserve(static_cast<std::size_t>(padded));
+}
+
 bool KernelSupported(DistanceKernel kernel) {
   switch (kernel) {
     case DistanceKernel::kPortable:
@@ -223,20 +238,30 @@ const char* KernelName(DistanceKernel kernel) {
 
 namespace {
 
-// Any kernel: a row of squared distances per query row, scanned.
-void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
-                      std::span<NearestTwo> out, std::span<int> nearest_query_of_train) {
-  const bool want_back = !nearest_query_of_train.empty();
-  std::vector<std::int32_t> back_squared(want_back ? static_cast<std::size_t>(train.rows()) : 0, NearestTwo::kNone);
+// Calls visit(first query row, rows in the tile, distances) for each tile of
+// kTile query rows; distances hold train.padded_rows() values per row.
+template <typename Visit>
+void ForEachDistanceTile(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
+                         Visit visit) {
   const int train_padded = train.padded_rows();
   std::vector<std::int32_t> tile(static_cast<std::size_t>(kTile) * static_cast<std::size_t>(train_padded));
   const SquaredDistancesFn squared_distances = KernelFunction(kernel);
   for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
     squared_distances(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), train_padded,
                       tile.data());
-    const int tile_rows = std::min(kTile, query.rows() - q0);
+    visit(q0, std::min(kTile, query.rows() - q0), tile.data());
+  }
+}
+
+// Any kernel: a row of squared distances per query row, scanned.
+void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
+                      std::span<NearestTwo> out, std::span<int> nearest_query_of_train) {
+  const bool want_back = !nearest_query_of_train.empty();
+  std::vector<std::int32_t> back_squared(want_back ? static_cast<std::size_t>(train.rows()) : 0, NearestTwo::kNone);
+  const int train_padded = train.padded_rows();
+  ForEachDistanceTile(query, train, kernel, [&](int q0, int tile_rows, const std::int32_t* tile) {
     for (int r = 0; r < tile_rows; ++r) {
-      const std::int32_t* squared = tile.data() + static_cast<std::ptrdiff_t>(r) * train_padded;
+      const std::int32_t* squared = tile + static_cast<std::ptrdiff_t>(r) * train_padded;
       NearestTwo n;  // a local, so that the compiler keeps it in registers
       for (int j = 0; j < train.rows(); ++j) Offer(n, j, squared[j]);
       out[static_cast<std::size_t>(q0 + r)] = n;
@@ -248,7 +273,7 @@ void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, 
         }
       }
     }
-  }
+  });
 }
 
 #if PLACEREC_X86
@@ -288,6 +313,20 @@ void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, st
   }
 #endif
   ScanDistanceRows(query, train, kernel, out, nearest_query_of_train);
+}
+
+void SquaredDistanceMatrix(const DescriptorRows& query, const DescriptorRows& train, std::span<std::int32_t> out,
+                           DistanceKernel kernel) {
+  CV_Assert(KernelSupported(kernel));
+  CV_Assert(out.size() == static_cast<std::size_t>(query.rows()) * static_cast<std::size_t>(train.rows()));
+  if (query.rows() == 0 || train.rows() == 0) return;
+  const int train_padded = train.padded_rows();
+  ForEachDistanceTile(query, train, kernel, [&](int q0, int tile_rows, const std::int32_t* tile) {
+    for (int r = 0; r < tile_rows; ++r) {
+      std::copy_n(tile + static_cast<std::ptrdiff_t>(r) * train_padded, train.rows(),
+                  out.begin() + static_cast<std::ptrdiff_t>(q0 + r) * train.rows());
+    }
+  });
 }
 
 }  // namespace placerec

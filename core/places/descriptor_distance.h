@@ -40,6 +40,10 @@ class DescriptorRows {
  public:
   // Appends the rows of a CV_8U matrix with kDescriptorLength columns.
   void Append(const cv::Mat& descriptors);
+  // Appends row `row` of another set.
+  void AppendRow(const DescriptorRows& other, int row);
+  // Makes room for this many rows in all, so that appending allocates no more.
+  void Reserve(int rows);
 
   int rows() const { return rows_; }
   const std::int16_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
@@ -83,5 +87,10 @@ const char* KernelName(DistanceKernel kernel);
 // (tests and benchmarks pick one; everyone else takes the best).
 void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out,
                     std::span<int> nearest_query_of_train, DistanceKernel kernel = BestDistanceKernel());
+
+// Every squared distance: out[r * train.rows() + j] for query row r and
+// train row j; out.size() must be query.rows() * train.rows().
+void SquaredDistanceMatrix(const DescriptorRows& query, const DescriptorRows& train, std::span<std::int32_t> out,
+                           DistanceKernel kernel = BestDistanceKernel());
 
 }  // namespace placerec

@@ -54,17 +54,26 @@ QueryFrame QueryFrameOf(std::span<const StoredObject> objects) {
   return frame;
 }
 
-FrameMatcher::FrameMatcher(const QueryFrame& frame, const ObjectMatchOptions& options)
-    : frame_(frame), options_(options) {
-  rows_.Append(frame.descriptors);
+namespace {
+
+DescriptorRows RowsOf(const cv::Mat& descriptors) {
+  DescriptorRows rows;
+  rows.Append(descriptors);
+  return rows;
 }
+
+}  // namespace
+
+FrameMatcher::FrameMatcher(const QueryFrame& frame, const ObjectMatchOptions& options,
+                           const DescriptorCellsOptions& cells)
+    : frame_(frame), options_(options), rows_(RowsOf(frame.descriptors)), cells_(rows_, cells) {}
 
 FrameMatch FrameMatcher::Match(std::span<const StoredObject> other) const {
   FrameMatch result;
   const StackedDescriptors stacked(other);
   if (stacked.rows.rows() == 0 || rows_.rows() < 2) return result;
   std::vector<NearestTwo> nearest(static_cast<std::size_t>(stacked.rows.rows()));
-  FindNearestTwo(stacked.rows, rows_, nearest, {});
+  cells_.FindNearestTwo(stacked.rows, nearest);
 
   // Ratio-test survivors, then one stored row per query point: the closest.
   std::vector<cv::DMatch> passing;

@@ -2,7 +2,7 @@
 // matched with every SIFT descriptor of the current frame.
 //
 //   QueryFrame frame = QueryFrameOf(scene_description);
-//   FrameMatcher matcher(frame, options);               // c prepared once
+//   FrameMatcher matcher(frame, options, cells);        // c prepared once
 //   for (const StoredScene& m : candidates) {
 //     FrameMatch match = matcher.Match(m.objects);      // correspondences m -> c
 //     ...                                               // geometry on match.points_*
@@ -17,6 +17,10 @@
 // needs both of its ends inside salient objects (of the correspondences the
 // ground truth confirms, only about 20% do), only its stored end.
 //
+// The nearest neighbours come from cells of the frame's descriptors
+// (core/places/descriptor_cells.h): approximate for frames of
+// cells.exact_below rows or more, exact below.
+//
 // Thread-safe: Match is const and uses only its own locals.
 #pragma once
 
@@ -25,6 +29,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/places/descriptor_cells.h"
 #include "core/places/descriptor_distance.h"
 #include "core/places/object_matcher.h"
 #include "core/place_types.h"
@@ -51,7 +56,7 @@ QueryFrame QueryFrameOf(std::span<const StoredObject> objects);
 struct FrameMatch {
   // One correspondence per entry, each query point used at most once (the
   // closest stored descriptor keeps it): points_query[i] in c matches
-  // points_other[i] in m.
+  // points_other[i] in m; closest descriptors first (what PROSAC samples from).
   std::vector<cv::Point2f> points_query;
   std::vector<cv::Point2f> points_other;
   std::vector<int> query_object;  // per correspondence: c's salient object, or -1
@@ -67,14 +72,18 @@ struct FrameMatch {
 class FrameMatcher {
  public:
   // `frame` must outlive the matcher.
-  FrameMatcher(const QueryFrame& frame, const ObjectMatchOptions& options);
+  FrameMatcher(const QueryFrame& frame, const ObjectMatchOptions& options,
+               const DescriptorCellsOptions& cells = DescriptorCellsOptions{});
+  FrameMatcher(const FrameMatcher&) = delete;  // cells_ points into rows_
+  FrameMatcher& operator=(const FrameMatcher&) = delete;
 
   FrameMatch Match(std::span<const StoredObject> other) const;
 
  private:
   const QueryFrame& frame_;
   ObjectMatchOptions options_;
-  DescriptorRows rows_;  // frame_'s descriptors, widened once
+  DescriptorRows rows_;   // frame_'s descriptors, widened once
+  DescriptorCells cells_;  // over rows_
 };
 
 }  // namespace placerec

@@ -26,3 +26,7 @@ target_compile_options(placerec-bench-matcher PRIVATE ${PLACEREC_WARNINGS})
 add_executable(placerec-bench-storage storage_bench.cc)
 target_link_libraries(placerec-bench-storage PRIVATE placerec_storage placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-storage PRIVATE ${PLACEREC_WARNINGS})
+
+add_executable(placerec-bench-frame-matching frame_matching_bench.cc)
+target_link_libraries(placerec-bench-frame-matching PRIVATE placerec_places placerec_bench_support CLI11::CLI11)
+target_compile_options(placerec-bench-frame-matching PRIVATE ${PLACEREC_WARNINGS})

@@ -1,5 +1,7 @@
 #include "tests/bench/bench_support.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -26,6 +28,12 @@ std::vector<std::filesystem::path> SortedJpegs(const std::filesystem::path& dir)
   }
   std::sort(paths.begin(), paths.end());
   return paths;
+}
+
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 double Median(std::vector<double> values) {

@@ -29,6 +29,18 @@ std::vector<std::filesystem::path> SortedJpegs(const std::filesystem::path& dir)
 // The median; NaN for no values.
 double Median(std::vector<double> values);
 
+// The calling thread's CPU time, ms (CLOCK_THREAD_CPUTIME_ID): other
+// processes on a shared machine slow a run down without inflating it much.
+double ThreadCpuMs();
+
+// The thread CPU time f takes, ms.
+template <typename F>
+double ThreadCpuMsOf(F&& f) {
+  const double start = ThreadCpuMs();
+  f();
+  return ThreadCpuMs() - start;
+}
+
 // SplitMix64: fast, and plenty for noise.
 class Rng {
  public:

@@ -16,8 +16,6 @@
 // new are compared and every difference is counted. Times are the calling
 // thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so other processes on a
 // shared machine slow a run down without inflating its figures much.
-#include <time.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -45,20 +43,6 @@ struct BenchArgs {
   std::vector<std::string> sets = {"castle-P30", "Herz-Jesus-P25", "fountain-P11"};
   int repeat = 3;
 };
-
-double ThreadCpuMs() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
-
-// The thread CPU time f takes, ms.
-template <typename F>
-double TimeMs(F&& f) {
-  const double start = ThreadCpuMs();
-  f();
-  return ThreadCpuMs() - start;
-}
 
 std::vector<StoredScene> DescribeSet(const std::string& data, const std::string& set) {
   Pipeline pipeline(PipelineOptions{});
@@ -104,16 +88,16 @@ void RunSet(const std::vector<StoredScene>& scenes, const ObjectMatchOptions& op
   for (std::size_t ci = 0; ci < scenes.size(); ++ci) {
     const StoredScene& c = scenes[ci];
     std::optional<SceneMatcher> matcher;
-    t.prepare.push_back(TimeMs([&] { matcher.emplace(c.objects, options); }));
+    t.prepare.push_back(bench::ThreadCpuMsOf([&] { matcher.emplace(c.objects, options); }));
     for (std::size_t mi = 0; mi < scenes.size(); ++mi) {
       if (mi == ci) continue;
       const StoredScene& m = scenes[mi];
       SceneMatch old_result, new_result, prepared_result;
-      t.old_match.push_back(TimeMs([&] { old_result = reference::MatchSceneObjects(c.objects, m.objects, options); }));
-      t.new_match.push_back(TimeMs([&] { new_result = MatchSceneObjects(c.objects, m.objects, options); }));
-      t.prepared_match.push_back(TimeMs([&] { prepared_result = matcher->Match(m.objects); }));
+      t.old_match.push_back(bench::ThreadCpuMsOf([&] { old_result = reference::MatchSceneObjects(c.objects, m.objects, options); }));
+      t.new_match.push_back(bench::ThreadCpuMsOf([&] { new_result = MatchSceneObjects(c.objects, m.objects, options); }));
+      t.prepared_match.push_back(bench::ThreadCpuMsOf([&] { prepared_result = matcher->Match(m.objects); }));
       if (static_cast<int>(prepared_result.points_query.size()) >= GeometricCheckOptions{}.min_inliers) {
-        t.ransac.push_back(TimeMs([&] { (void)GeometricInliers(prepared_result); }));
+        t.ransac.push_back(bench::ThreadCpuMsOf([&] { (void)GeometricInliers(prepared_result); }));
       }
       ++t.candidates;
       if (!SameMatch(old_result, new_result) || !SameMatch(old_result, prepared_result)) ++t.differing_matches;
@@ -128,8 +112,8 @@ void RunSet(const std::vector<StoredScene>& scenes, const ObjectMatchOptions& op
     for (const StoredObject& a : c.objects) {
       for (const StoredObject& b : next.objects) {
         int old_n = 0, new_n = 0;
-        t.old_object.push_back(TimeMs([&] { old_n = reference::ObjectCorrespondences(a, b, options); }));
-        t.new_object.push_back(TimeMs([&] { new_n = ObjectCorrespondences(a, b, options); }));
+        t.old_object.push_back(bench::ThreadCpuMsOf([&] { old_n = reference::ObjectCorrespondences(a, b, options); }));
+        t.new_object.push_back(bench::ThreadCpuMsOf([&] { new_n = ObjectCorrespondences(a, b, options); }));
         ++t.object_pairs;
         if (old_n != new_n) ++t.differing_objects;
       }
@@ -150,8 +134,8 @@ void TimeKernels(const std::vector<StoredScene>& scenes) {
     if (!KernelSupported(k)) continue;
     std::vector<double> one_way, mutual;
     for (int i = 0; i < 20; ++i) {
-      one_way.push_back(TimeMs([&] { FindNearestTwo(a.rows, b.rows, nearest, {}, k); }));
-      mutual.push_back(TimeMs([&] { FindNearestTwo(a.rows, b.rows, nearest, back, k); }));
+      one_way.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(a.rows, b.rows, nearest, {}, k); }));
+      mutual.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(a.rows, b.rows, nearest, back, k); }));
     }
     std::printf("  %-9s %7.3f ms, mutual %7.3f ms\n", KernelName(k), bench::Median(one_way), bench::Median(mutual));
   }

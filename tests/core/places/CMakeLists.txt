@@ -11,3 +11,5 @@ placerec_add_test(object_matcher_data_test SOURCES object_matcher_data_test.cc L
 placerec_add_test(sift_ransac_detector_test SOURCES sift_ransac_detector_test.cc LABEL data LIBS placerec_places)
 placerec_add_test(frame_matcher_test SOURCES frame_matcher_test.cc LABEL data
   LIBS placerec_places placerec_segmentation)
+placerec_add_test(descriptor_cells_test SOURCES descriptor_cells_test.cc LABEL data
+  LIBS placerec_places placerec_segmentation)

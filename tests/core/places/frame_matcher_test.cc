@@ -2,6 +2,7 @@
 // photos: a stored scene's objects find more correspondences among every
 // descriptor of the next view than among its salient objects alone, no
 // stored descriptor is used twice, and an unrelated photo finds few.
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -22,16 +23,30 @@ SceneDescription Describe(Pipeline& pipeline, const std::string& path) {
   return scene.ok() ? std::move(*scene) : SceneDescription{};
 }
 
-TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
-  PLACEREC_REQUIRE_DATA();
+// Castle-P30 0002 as the current frame, 0001 stored before it, and
+// Herz-Jesus-P25 0000 stored as another place.
+struct Views {
+  SceneDescription query;
+  StoredScene stored;
+  StoredScene unrelated;
+};
+
+std::optional<Views> LoadViews() {
   const std::vector<std::string> castle = testing::StrechaImages("strecha-768/castle-P30");
   const std::vector<std::string> herz = testing::StrechaImages("strecha-768/Herz-Jesus-P25");
-  ASSERT_GE(castle.size(), 3u);
-  ASSERT_FALSE(herz.empty());
+  if (castle.size() < 3 || herz.empty()) return std::nullopt;
   Pipeline pipeline(PipelineOptions{});
-  const SceneDescription query = Describe(pipeline, castle[2]);
-  const StoredScene stored = ToStoredScene(Describe(pipeline, castle[1]), RobotId{"r1"}, 0.0);
-  const StoredScene unrelated = ToStoredScene(Describe(pipeline, herz[0]), RobotId{"r1"}, 0.0);
+  return Views{Describe(pipeline, castle[2]), ToStoredScene(Describe(pipeline, castle[1]), RobotId{"r1"}, 0.0),
+               ToStoredScene(Describe(pipeline, herz[0]), RobotId{"r1"}, 0.0)};
+}
+
+TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
+  PLACEREC_REQUIRE_DATA();
+  const std::optional<Views> views = LoadViews();
+  ASSERT_TRUE(views.has_value()) << "castle-P30 or Herz-Jesus-P25 photos missing";
+  const SceneDescription& query = views->query;
+  const StoredScene& stored = views->stored;
+  const StoredScene& unrelated = views->unrelated;
   ASSERT_EQ(query.keypoints.size(), static_cast<std::size_t>(query.descriptors.rows));
   ASSERT_EQ(query.object_of_keypoint.size(), query.keypoints.size());
 
@@ -67,6 +82,35 @@ TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
     EXPECT_TRUE(other_objects.insert(pair.other).second) << "pairs not one to one";
     EXPECT_GE(pair.correspondences, options.min_correspondences);
   }
+}
+
+// The geometric check with either sampler (GeometricCheckOptions::sampler):
+// the next view passes the inlier floor, a photo of another building does
+// not, and past PROSAC the count is uniform RANSAC's.
+TEST(FrameMatcher, BothSamplersVerifyTheNextViewAndRefuseAnotherPlace) {
+  PLACEREC_REQUIRE_DATA();
+  const std::optional<Views> views = LoadViews();
+  ASSERT_TRUE(views.has_value()) << "castle-P30 or Herz-Jesus-P25 photos missing";
+  const SceneDescription& query = views->query;
+  const QueryFrame whole = QueryFrameOf(query);
+  const PlaceDatabaseOptions defaults;
+  const FrameMatcher matcher(whole, defaults.frame_matching, defaults.frame_cells);
+  const FrameMatch next = matcher.Match(views->stored.objects);
+  const FrameMatch other = matcher.Match(views->unrelated.objects);
+  int inliers[2] = {0, 0};  // uniform, PROSAC first
+  for (const auto sampler : {GeometricCheckOptions::Sampler::kUniform, GeometricCheckOptions::Sampler::kProsacFirst}) {
+    GeometricCheckOptions geometry = defaults.geometry;
+    geometry.sampler = sampler;
+    const bool first = sampler == GeometricCheckOptions::Sampler::kProsacFirst;
+    const int next_inliers = GeometricInliers(next, query.image_size, geometry, geometry.min_inliers);
+    const int other_inliers = GeometricInliers(other, query.image_size, geometry, geometry.min_inliers);
+    std::printf("%s: next view %d inliers of %zu, Herz-Jesus %d of %zu\n", first ? "PROSAC first" : "uniform",
+                next_inliers, next.points_query.size(), other_inliers, other.points_query.size());
+    EXPECT_GE(next_inliers, 4 * geometry.min_inliers);
+    EXPECT_LT(other_inliers, geometry.min_inliers);
+    inliers[first ? 1 : 0] = next_inliers;
+  }
+  EXPECT_EQ(inliers[1], inliers[0]) << "past PROSAC, uniform RANSAC counts";
 }
 
 TEST(FrameMatcher, AnEmptySceneMatchesNothing) {
