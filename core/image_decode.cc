@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <climits>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -238,21 +239,30 @@ const char* FormatName(ImageFormat format) {
   return format == ImageFormat::kJpeg ? "JPEG" : "PNG";
 }
 
+// IMREAD_COLOR alone would apply the EXIF orientation, transposing every
+// rotated phone photo away from its declared size (which the caller checks);
+// the pixels are returned as stored instead. The IMREAD_REDUCED_COLOR_* flags
+// make libjpeg scale in its inverse DCT (OpenCV decodes other formats whole
+// and resizes, so they are used for JPEG only).
+int ImreadFlags(int reduction) {
+  const int color = reduction == 8   ? cv::IMREAD_REDUCED_COLOR_8
+                    : reduction == 4 ? cv::IMREAD_REDUCED_COLOR_4
+                    : reduction == 2 ? cv::IMREAD_REDUCED_COLOR_2
+                                     : cv::IMREAD_COLOR;
+  return color | cv::IMREAD_IGNORE_ORIENTATION;
+}
+
 // OpenCV may throw (for example on allocation failure inside a decoder), and an
 // exception must not escape into the gRPC handler.
-Result<cv::Mat> DecodeWithOpenCv(Bytes bytes, ImageFormat format) {
+Result<cv::Mat> DecodeWithOpenCv(Bytes bytes, ImageFormat format, int reduction) {
   // A header over the caller's bytes: imdecode only reads them, and copying a
   // multi-megabyte buffer per request would be wasted. Size fits int: Validate()
   // caps max_bytes at INT_MAX.
   const cv::Mat encoded(1, static_cast<int>(bytes.size()), CV_8U,
                         const_cast<std::uint8_t*>(bytes.data()));
-  // IMREAD_COLOR alone would apply the EXIF orientation, transposing every
-  // rotated phone photo away from its declared size (which the caller checks);
-  // the pixels are returned as stored instead.
-  constexpr int kFlags = cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION;
   cv::Mat image;
   try {
-    image = cv::imdecode(encoded, kFlags);
+    image = cv::imdecode(encoded, ImreadFlags(reduction));
   } catch (const cv::Exception& e) {
     return InvalidArgumentError("could not decode the " + std::string(FormatName(format)) +
                                 " image: " + e.what());
@@ -260,6 +270,45 @@ Result<cv::Mat> DecodeWithOpenCv(Bytes bytes, ImageFormat format) {
   if (image.empty()) {
     return InvalidArgumentError("could not decode the " + std::string(FormatName(format)) +
                                 " image (corrupt data)");
+  }
+  return image;
+}
+
+int DivideRoundingUp(int value, int divisor) { return (value + divisor - 1) / divisor; }
+
+// What CheckAndDecode aims at: no reduction, or the bound of the analysis.
+struct DecodeTarget {
+  int max_side = 0;  // 0: decode at full size
+  std::int64_t max_pixels = 0;
+};
+
+// The checks of DecodeImage, then a decode at 1/reduction (JPEG only).
+Result<cv::Mat> CheckAndDecode(Bytes bytes, const ImageLimits& limits, DecodeTarget target) {
+  if (Status valid = limits.Validate(); !valid.ok()) {
+    return InvalidArgumentError("invalid image limits: " + valid.message());
+  }
+  if (bytes.size() > limits.max_bytes) {
+    return InvalidArgumentError("image is " + std::to_string(bytes.size()) +
+                                " bytes, over the limit of " + std::to_string(limits.max_bytes));
+  }
+  const Result<ImageHeader> header = ReadImageHeader(bytes);
+  if (!header.ok()) return header.status();
+  if (Status size = CheckDeclaredSize(*header, limits); !size.ok()) return size;
+  if (Status complete = CheckComplete(bytes, header->format); !complete.ok()) return complete;
+
+  const int reduction =
+      target.max_side <= 0
+          ? 1
+          : DecodeReduction(*header, BoundedSize(cv::Size(header->width, header->height), target.max_side,
+                                                 target.max_pixels, limits.min_side));
+  Result<cv::Mat> image = DecodeWithOpenCv(bytes, header->format, reduction);
+  if (!image.ok()) return image;
+  if (image->cols != DivideRoundingUp(header->width, reduction) ||
+      image->rows != DivideRoundingUp(header->height, reduction)) {
+    return InvalidArgumentError("decoded size " + std::to_string(image->cols) + "x" +
+                                std::to_string(image->rows) + " differs from the declared " +
+                                SizeText(*header) +
+                                (reduction > 1 ? " reduced 1/" + std::to_string(reduction) : ""));
   }
   return image;
 }
@@ -297,26 +346,35 @@ Result<ImageHeader> ReadImageHeader(Bytes bytes) {
 }
 
 Result<cv::Mat> DecodeImage(Bytes bytes, const ImageLimits& limits) {
-  if (Status valid = limits.Validate(); !valid.ok()) {
-    return InvalidArgumentError("invalid image limits: " + valid.message());
-  }
-  if (bytes.size() > limits.max_bytes) {
-    return InvalidArgumentError("image is " + std::to_string(bytes.size()) +
-                                " bytes, over the limit of " + std::to_string(limits.max_bytes));
-  }
-  const Result<ImageHeader> header = ReadImageHeader(bytes);
-  if (!header.ok()) return header.status();
-  if (Status size = CheckDeclaredSize(*header, limits); !size.ok()) return size;
-  if (Status complete = CheckComplete(bytes, header->format); !complete.ok()) return complete;
+  return CheckAndDecode(bytes, limits, DecodeTarget{});
+}
 
-  Result<cv::Mat> image = DecodeWithOpenCv(bytes, header->format);
-  if (!image.ok()) return image;
-  if (image->cols != header->width || image->rows != header->height) {
-    return InvalidArgumentError("decoded size " + std::to_string(image->cols) + "x" +
-                                std::to_string(image->rows) + " differs from the declared " +
-                                SizeText(*header));
+cv::Size BoundedSize(cv::Size full, int max_side, std::int64_t max_pixels, int min_side) {
+  if (max_side <= 0 || max_pixels <= 0 || full.empty()) return full;
+  const double area = static_cast<double>(full.width) * full.height;
+  const double scale = std::min({1.0, static_cast<double>(max_side) / std::max(full.width, full.height),
+                                 std::sqrt(static_cast<double>(max_pixels) / area)});
+  if (scale >= 1.0) return full;
+  // Rounded down (with a margin for 1024 / 3000 * 3000 = 1023.99...) so that both bounds hold.
+  const auto side = [&](int length) {
+    return std::max(std::min(length, min_side), static_cast<int>(length * scale + 1e-6));
+  };
+  return cv::Size(side(full.width), side(full.height));
+}
+
+int DecodeReduction(const ImageHeader& header, cv::Size target) {
+  if (header.format != ImageFormat::kJpeg) return 1;
+  for (const int reduction : {8, 4, 2}) {
+    if (DivideRoundingUp(header.width, reduction) >= target.width &&
+        DivideRoundingUp(header.height, reduction) >= target.height) {
+      return reduction;
+    }
   }
-  return image;
+  return 1;
+}
+
+Result<cv::Mat> DecodeImageReduced(Bytes bytes, const ImageLimits& limits, int max_side, std::int64_t max_pixels) {
+  return CheckAndDecode(bytes, limits, DecodeTarget{max_side, max_pixels});
 }
 
 }  // namespace placerec

@@ -3,6 +3,7 @@
 //   ImageLimits limits;                       // defaults suit 768x512 robot frames
 //   Result<ImageHeader> header = ReadImageHeader(bytes);   // cheap, no allocation
 //   Result<cv::Mat> bgr = DecodeImage(bytes, limits);       // checks, then decodes
+//   Result<cv::Mat> small = DecodeImageReduced(bytes, limits, 1024, 524'288);  // JPEG at 1/2..1/8
 //
 // Every check runs before any allocation proportional to the image: the byte
 // count, the magic bytes (only JPEG and PNG are accepted, since Debian's
@@ -54,5 +55,25 @@ Result<ImageHeader> ReadImageHeader(std::span<const std::uint8_t> bytes);
 // refused or undecodable (including a truncated body); the decoded image's
 // dimensions must equal the declared ones.
 Result<cv::Mat> DecodeImage(std::span<const std::uint8_t> bytes, const ImageLimits& limits);
+
+// The size a frame of size `full` is analysed at: its own when its longer
+// side is within `max_side` and its area within `max_pixels`, else the
+// largest of the same aspect within both; never below `min_side` a side.
+// A bound <= 0 is no bound.
+cv::Size BoundedSize(cv::Size full, int max_side, std::int64_t max_pixels, int min_side);
+
+// The reduction (1, 2, 4 or 8) DecodeImageReduced applies to an image of
+// this header: for a JPEG the largest whose result, ceil(width / r) x
+// ceil(height / r), still covers `target`; 1 for PNG, which libpng cannot
+// decode at a reduced scale.
+int DecodeReduction(const ImageHeader& header, cv::Size target);
+
+// As DecodeImage, but a large JPEG is decoded by libjpeg at 1/2, 1/4 or 1/8
+// of its size (DecodeReduction towards BoundedSize(declared size, max_side,
+// max_pixels, limits.min_side)), so the full-size pixels are never held: a
+// 24 Mpx frame costs 72 MB decoded whole and 1.1 MB at 1/8. The caller
+// brings the result down the rest of the way.
+Result<cv::Mat> DecodeImageReduced(std::span<const std::uint8_t> bytes, const ImageLimits& limits, int max_side,
+                                   std::int64_t max_pixels);
 
 }  // namespace placerec

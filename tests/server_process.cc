@@ -43,6 +43,19 @@ int ExitCodeOf(int status) {
 
 }  // namespace
 
+std::size_t ProcessMemoryKb(pid_t pid, const std::string& field) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (status >> key) {
+    if (key == field + ":") {
+      std::size_t kb = 0;
+      status >> kb;
+      return kb;
+    }
+  }
+  return 0;
+}
+
 fs::path ServerBinary() {
   const fs::path self = fs::read_symlink("/proc/self/exe");
   return self.parent_path() / "placerec-server";

@@ -17,6 +17,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@ namespace placerec::testing {
 
 // The placerec-server binary beside the test binaries (build/bin/).
 std::filesystem::path ServerBinary();
+
+// A process's memory in kB from /proc/PID/status: "VmRSS" (resident now)
+// or "VmHWM" (its peak resident); 0 when unreadable.
+std::size_t ProcessMemoryKb(pid_t pid, const std::string& field);
 
 class ServerProcess {
  public:

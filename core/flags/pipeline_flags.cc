@@ -13,6 +13,13 @@ void PipelineFlags::Register(CLI::App& command) {
   command.add_option("--working-side", options.working_max_side,
                      "longer side of the working image for superpixels and random walks")
       ->capture_default_str();
+  command.add_option("--max-analysis-side", options.max_analysis_side,
+                     "the per-frame cost bound: frames with a longer side above this are brought down to it "
+                     "before SIFT (large JPEGs are decoded at 1/2..1/8 scale)")
+      ->capture_default_str();
+  command.add_option("--max-analysis-pixels", options.max_analysis_pixels,
+                     "the per-frame cost bound: frames with more pixels than this are brought down to it before SIFT")
+      ->capture_default_str();
   command.add_flag("--enlarge-small,!--no-enlarge-small", options.enlarge_small,
                    "enlarge frames smaller than the working side for the segmentation");
   command.add_option("--fh-k", options.superpixels.fh_k, "Felzenszwalb-Huttenlocher scale k")

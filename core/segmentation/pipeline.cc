@@ -104,6 +104,15 @@ Status PipelineOptions::Validate() const {
     if (!s.ok()) return s;
   }
   if (working_max_side < 32) return InvalidArgumentError("working_max_side must be >= 32");
+  // Below SIFT's detection side the frame would be brought down only to be enlarged again.
+  if (max_analysis_side < std::max(64, sift.min_detection_side)) {
+    return InvalidArgumentError("max_analysis_side " + std::to_string(max_analysis_side) +
+                                " is below 64 or the SIFT min detection side (" +
+                                std::to_string(sift.min_detection_side) + ")");
+  }
+  if (max_analysis_pixels < std::int64_t{64} * 64) {
+    return InvalidArgumentError("max_analysis_pixels must be >= 4096 (64x64)");
+  }
   return Status::Ok();
 }
 
@@ -115,7 +124,10 @@ Pipeline::~Pipeline() = default;
 Result<SceneDescription> Pipeline::DescribeEncoded(std::span<const std::uint8_t> bytes,
                                                    cv::Mat* decoded) {
   Stopwatch watch;
-  Result<cv::Mat> image = DecodeImage(bytes, options_.limits);
+  Result<cv::Mat> image =
+      DecodeImageReduced(bytes, options_.limits, options_.max_analysis_side, options_.max_analysis_pixels);
+  if (!image.ok()) return image.status();
+  image = BringDown(*image);
   if (!image.ok()) return image.status();
   const double decode_ms = watch.Lap();
   Result<SceneDescription> scene = Describe(*image);
@@ -124,6 +136,19 @@ Result<SceneDescription> Pipeline::DescribeEncoded(std::span<const std::uint8_t>
   scene->timings.total_ms += decode_ms;
   if (decoded != nullptr) *decoded = std::move(*image);
   return scene;
+}
+
+Result<cv::Mat> Pipeline::BringDown(const cv::Mat& bgr) const {
+  const cv::Size bounded = BoundedSize(bgr.size(), options_.max_analysis_side, options_.max_analysis_pixels,
+                                       options_.limits.min_side);
+  if (bounded == bgr.size()) return bgr;
+  cv::Mat small;
+  try {
+    cv::resize(bgr, small, bounded, 0, 0, cv::INTER_AREA);
+  } catch (const cv::Exception& e) {
+    return InternalError(std::string("bringing the frame down failed: ") + e.what());
+  }
+  return small;
 }
 
 Result<SceneDescription> Pipeline::Describe(const cv::Mat& bgr) {
@@ -135,6 +160,12 @@ Result<SceneDescription> Pipeline::Describe(const cv::Mat& bgr) {
                                 std::to_string(bgr.rows) + ", below the minimum side of " +
                                 std::to_string(options_.limits.min_side));
   }
+  Result<cv::Mat> analysed = BringDown(bgr);
+  if (!analysed.ok()) return analysed.status();
+  return DescribeAnalysed(*analysed);
+}
+
+Result<SceneDescription> Pipeline::DescribeAnalysed(const cv::Mat& bgr) {
   Stopwatch total;
   Stopwatch watch;
   SceneDescription scene;

@@ -26,3 +26,9 @@ target_compile_options(placerec-bench-matcher PRIVATE ${PLACEREC_WARNINGS})
 add_executable(placerec-bench-storage storage_bench.cc)
 target_link_libraries(placerec-bench-storage PRIVATE placerec_storage placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-storage PRIVATE ${PLACEREC_WARNINGS})
+
+# Issue 17: answer time and peak memory of maximum-size frames on a real server.
+add_executable(placerec-bench-frames frame_cost_bench.cc)
+target_link_libraries(placerec-bench-frames PRIVATE placerec_server_test_support placerec_bench_support CLI11::CLI11)
+target_compile_options(placerec-bench-frames PRIVATE ${PLACEREC_WARNINGS})
+add_dependencies(placerec-bench-frames placerec-server)

@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "tests/test_data.h"
 
@@ -356,6 +357,69 @@ TEST(ReadImageHeaderTest, RefusesBadPngIhdr) {
   Bytes wrong_length = HandBuiltPng(10, 10);
   wrong_length[11] = 12;
   ExpectInvalid(ReadImageHeader(wrong_length).status(), "first chunk is not a 13-byte IHDR");
+}
+
+// --- Reduced decoding -------------------------------------------------------
+
+ImageHeader HeaderOf(ImageFormat format, int width, int height) {
+  ImageHeader header;
+  header.format = format;
+  header.width = width;
+  header.height = height;
+  return header;
+}
+
+TEST(BoundedSizeTest, WithinBothBoundsAspectKept) {
+  EXPECT_EQ(BoundedSize({768, 512}, 1024, 524'288, 16), cv::Size(768, 512)) << "the shared photos: unchanged";
+  EXPECT_EQ(BoundedSize({8192, 2929}, 1024, 524'288, 16), cv::Size(1024, 366)) << "the side binds";
+  EXPECT_EQ(BoundedSize({4898, 4898}, 1024, 524'288, 16), cv::Size(724, 724)) << "the area binds";
+  EXPECT_EQ(BoundedSize({3000, 1000}, 1024, 524'288, 16), cv::Size(1024, 341)) << "rounded down";
+  EXPECT_EQ(BoundedSize({8192, 16}, 1024, 524'288, 16), cv::Size(1024, 16)) << "min side kept";
+  EXPECT_EQ(BoundedSize({8192, 2929}, 0, 524'288, 16), cv::Size(8192, 2929)) << "0: no bound";
+}
+
+TEST(DecodeReductionTest, TheLargestThatStillCoversTheTarget) {
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 8192, 2929), {1024, 366}), 8);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 4898, 4898), {724, 724}), 4);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 2048, 1536), {1024, 768}), 2);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 2045, 1536), {1024, 768}), 1);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 768, 512), {768, 512}), 1);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 8192, 40), {1024, 16}), 2) << "the shorter side too";
+}
+
+TEST(DecodeReductionTest, PngIsDecodedWhole) {
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 8192, 2929), {1024, 366}), 1);
+}
+
+TEST(DecodeImageReducedTest, ALargeJpegComesOutAtTheReducedSizeAndLooksTheSame) {
+  const cv::Mat original = MakeTestImage(2100, 1001);
+  const Bytes bytes = Encode(original, ".jpg");
+  const Result<cv::Mat> reduced = DecodeImageReduced(bytes, ImageLimits{}, 1024, 524'288);
+  ASSERT_TRUE(reduced.ok()) << reduced.status().ToString();
+  EXPECT_EQ(reduced->size(), cv::Size(1050, 501)) << "ceil(2100 / 2) x ceil(1001 / 2)";
+  EXPECT_EQ(reduced->type(), CV_8UC3);
+  cv::Mat expected;
+  cv::resize(original, expected, reduced->size(), 0, 0, cv::INTER_AREA);
+  EXPECT_LT(cv::norm(*reduced, expected, cv::NORM_INF), 24.0);
+}
+
+TEST(DecodeImageReducedTest, PngAndSmallJpegComeOutWhole) {
+  const Result<cv::Mat> png = DecodeImageReduced(Png(2100, 1001), ImageLimits{}, 512, 524'288);
+  ASSERT_TRUE(png.ok()) << png.status().ToString();
+  EXPECT_EQ(png->size(), cv::Size(2100, 1001));
+  const Result<cv::Mat> jpeg = DecodeImageReduced(Jpeg(700, 500), ImageLimits{}, 512, 524'288);
+  ASSERT_TRUE(jpeg.ok()) << jpeg.status().ToString();
+  EXPECT_EQ(jpeg->size(), cv::Size(700, 500));
+}
+
+TEST(DecodeImageReducedTest, KeepsEveryCheckOfDecodeImage) {
+  Bytes truncated = Jpeg(2100, 1001);
+  truncated.resize(truncated.size() / 2);
+  const Result<cv::Mat> image = DecodeImageReduced(truncated, ImageLimits{}, 1024, 524'288);
+  ExpectInvalid(image.status(), "truncated JPEG");
+  ImageLimits small;
+  small.max_side = 2000;
+  ExpectInvalid(DecodeImageReduced(Jpeg(2100, 1001), small, 1024, 524'288).status(), "exceeds the limit of 2000");
 }
 
 // --- Limits -----------------------------------------------------------------

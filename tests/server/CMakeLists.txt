@@ -9,7 +9,9 @@ placerec_add_test(service_test SOURCES service_test.cc LABEL server
 placerec_add_test(restart_test SOURCES restart_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(bad_input_test SOURCES bad_input_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS placerec_server_test_support)
-foreach(t service_test restart_test bad_input_test overload_test)
+# Issue 17: hostile and careless clients, bounded (ctest -L abuse; a few seconds each).
+placerec_add_test(frame_cost_test SOURCES frame_cost_test.cc LABEL abuse LIBS placerec_server_test_support)
+foreach(t service_test restart_test bad_input_test overload_test frame_cost_test)
   add_dependencies(${t} placerec-server)
 endforeach()
 

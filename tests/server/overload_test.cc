@@ -3,7 +3,6 @@
 // admitted ones answered, and the server's memory bounded over rounds.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <thread>
 
 #include "tests/server/server_test_support.h"
@@ -11,19 +10,6 @@
 
 namespace placerec::testing {
 namespace {
-
-std::size_t ResidentKb(pid_t pid) {
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmRSS:") {
-      std::size_t kb = 0;
-      status >> kb;
-      return kb;
-    }
-  }
-  return 0;
-}
 
 TEST(Overload, TheExcessIsRefusedAtOnceAndTheRestAnswered) {
   PLACEREC_REQUIRE_DATA();
@@ -59,7 +45,7 @@ TEST(Overload, TheExcessIsRefusedAtOnceAndTheRestAnswered) {
     }
     EXPECT_GE(ok, 3) << "the admitted frames (1 worker + 2 queued) are answered";
     EXPECT_GT(exhausted, 0) << "12 frames at once cannot all be admitted";
-    resident_after_round.push_back(ResidentKb(server.pid()));
+    resident_after_round.push_back(ProcessMemoryKb(server.pid(), "VmRSS"));
   }
   // Memory bounded: refused frames leave nothing behind (a generous margin
   // for allocator noise; unbounded queueing would add ~1 MB per frame held).

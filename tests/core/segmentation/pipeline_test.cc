@@ -166,5 +166,35 @@ TEST_F(PipelineBadInput, DecodedImagesOfOddShapesDoNotCrash) {
   EXPECT_EQ(pipeline_.Describe(cv::Mat(64, 64, CV_8UC1)).status().code(), StatusCode::kInvalidArgument);
 }
 
+// The per-frame cost bound: a frame above max_analysis_side is described at it.
+// (3000x1200 is 3.6 Mpx: the side binds, 1024x409 = 0.42 Mpx.)
+TEST_F(PipelineBadInput, LargeFramesAreDescribedAtTheAnalysisSide) {
+  cv::Mat noise(1200, 3000, CV_8UC3);  // 10.8 MB as PNG, under the 16 MB limit
+  cv::randu(noise, cv::Scalar::all(0), cv::Scalar::all(255));
+  for (const std::string ext : {".jpg", ".png"}) {
+    cv::Mat analysed;
+    Result<SceneDescription> scene = pipeline_.DescribeEncoded(Encode(noise, ext), &analysed);
+    ASSERT_TRUE(scene.ok()) << ext << ": " << scene.status().ToString();
+    EXPECT_EQ(scene->image_size, cv::Size(1024, 409)) << ext;
+    EXPECT_EQ(analysed.size(), scene->image_size) << ext;
+    for (const cv::KeyPoint& k : scene->keypoints) {
+      ASSERT_TRUE(k.pt.x < 1024 && k.pt.y < 409) << ext << ": keypoint " << k.pt << " outside the analysed frame";
+    }
+  }
+  Result<SceneDescription> direct = pipeline_.Describe(noise);
+  ASSERT_TRUE(direct.ok()) << direct.status().ToString();
+  EXPECT_EQ(direct->image_size, cv::Size(1024, 409));
+}
+
+TEST(PipelineOptionsTest, MaxAnalysisSideBelowTheSiftDetectionSideIsRefused) {
+  PipelineOptions options;
+  options.max_analysis_side = 479;
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
+  options.max_analysis_side = 480;
+  EXPECT_TRUE(options.Validate().ok());
+  options.max_analysis_pixels = 4095;
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace placerec
