@@ -19,6 +19,7 @@ add_library(placerec_server_lib STATIC
   auth.cc
   convert.cc
   frame_processor.cc
+  token_bucket.cc
   loop_feed.cc
   metrics.cc
   credentials.cc

@@ -2,7 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <optional>
 #include <span>
+
+#include "server/token_bucket.h"
 
 namespace placerec::server {
 namespace {
@@ -51,6 +55,8 @@ struct FrameProcessor::RobotLane {
   std::map<std::uint64_t, Ready> ready;  // guarded by mutex
   std::uint64_t next_to_decide = 0;      // guarded by mutex
   bool draining = false;                 // a worker is deciding this robot's frames; guarded by mutex
+  int in_flight = 0;                     // admitted and unanswered; guarded by FrameProcessor::mutex_
+  std::optional<TokenBucket> rate;       // with max_robot_rate; guarded by FrameProcessor::mutex_
 };
 
 FrameProcessor::FrameProcessor(const FrameProcessorOptions& options, PlaceDatabase& database, Store& store,
@@ -68,7 +74,7 @@ FrameProcessor::FrameProcessor(const FrameProcessorOptions& options, PlaceDataba
 
 FrameProcessor::~FrameProcessor() { Shutdown(Clock::now()); }
 
-Status FrameProcessor::Admit(const std::function<Task()>& make_task) {
+Status FrameProcessor::Admit(const std::function<Result<Task>()>& make_task) {
   {
     std::lock_guard lock(mutex_);
     if (!accepting_) return Unavailable();
@@ -76,30 +82,51 @@ Status FrameProcessor::Admit(const std::function<Task()>& make_task) {
       return ResourceExhaustedError("the server is at capacity (" + std::to_string(capacity_) +
                                     " frames in flight); retry later");
     }
+    Result<Task> task = make_task();
+    if (!task.ok()) return task.status();
     ++in_flight_;
-    queue_.push_back(make_task());
+    queue_.push_back(std::move(*task));
   }
   work_ready_.notify_one();
   return Status::Ok();
 }
 
+Status FrameProcessor::AdmitRobotFrame(RobotLane& lane, const RobotId& robot) {
+  const int most = options_.max_robot_in_flight;
+  if (most > 0 && lane.in_flight >= most) {
+    return ResourceExhaustedError("robot " + robot.value + " has " + std::to_string(most) +
+                                  " frames in flight, its limit; retry after an answer");
+  }
+  if (options_.max_robot_rate > 0.0) {
+    const Clock::time_point now = Clock::now();
+    if (!lane.rate) lane.rate.emplace(options_.max_robot_rate, std::max(1.0, options_.max_robot_rate), now);
+    if (!lane.rate->Take(now)) {
+      return ResourceExhaustedError("robot " + robot.value + " is over its rate of " +
+                                    std::to_string(options_.max_robot_rate) + " frames/s; retry later");
+    }
+  }
+  ++lane.in_flight;
+  return Status::Ok();
+}
+
 Status FrameProcessor::SubmitFrame(FrameRequest request, FrameCallback done) {
   // Runs under mutex_, so tickets follow admission order.
-  return Admit([&]() -> Task {
+  return Admit([&]() -> Result<Task> {
     std::shared_ptr<RobotLane>& slot = lanes_[request.robot.value];
     if (!slot) slot = std::make_shared<RobotLane>();
+    if (Status capped = AdmitRobotFrame(*slot, request.robot); !capped.ok()) return capped;
     const std::uint64_t ticket = slot->next_ticket++;
-    return [this, ticket, lane = slot, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
+    return Task([this, ticket, lane = slot, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
       RunFrame(p, ticket, lane, std::move(request), std::move(done));
-    };
+    });
   });
 }
 
 Status FrameProcessor::SubmitQuery(QueryRequest request, QueryCallback done) {
-  return Admit([&]() -> Task {
-    return [this, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
+  return Admit([&]() -> Result<Task> {
+    return Task([this, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
       RunQuery(p, std::move(request), std::move(done));
-    };
+    });
   });
 }
 
@@ -142,8 +169,9 @@ void FrameProcessor::DeciderLoop() {
   }
 }
 
-void FrameProcessor::Finished() {
+void FrameProcessor::Finished(RobotLane* lane) {
   std::lock_guard lock(mutex_);
+  if (lane != nullptr) --lane->in_flight;
   --in_flight_;
   if (in_flight_ == 0) idle_.notify_all();
 }
@@ -200,7 +228,7 @@ void FrameProcessor::DrainLane(RobotLane& lane) {
                                                         : Result<FrameOutcome>(ready.described.status());
     if (outcome.ok()) outcome->timings.queue_ms = ready.queue_ms;
     ready.done(std::move(outcome));
-    Finished();
+    Finished(&lane);
     lock.lock();
   }
   lane.draining = false;
@@ -266,7 +294,7 @@ Result<QueryOutcome> FrameProcessor::AnswerQuery(Pipeline& pipeline, const Query
 
 void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
   done(abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(pipeline, request));
-  Finished();
+  Finished(nullptr);
 }
 
 void FrameProcessor::Shutdown(Clock::time_point deadline) {

@@ -43,6 +43,14 @@ struct FrameProcessorOptions {
   int worker_threads = 2;        // pipelines running at once
   int queue_depth = 8;           // admitted frames beyond the running ones
   int decide_threads = 2;        // threads deciding, storing and applying frames (robots' lanes) at once
+  // One robot's share (issue 17): a robot with this many frames admitted and
+  // unanswered gets RESOURCE_EXHAUSTED for more, so it holds at most 4 of
+  // the default 10 places (two streams' --stream-window); 0: no cap.
+  int max_robot_in_flight = 4;
+  // Frames a second one robot may submit (a token bucket holding one
+  // second's frames, at least one); beyond, RESOURCE_EXHAUSTED. 0: no cap
+  // (the default: the right rate is the robots' camera rate, a deployment's).
+  double max_robot_rate = 0.0;
   PipelineOptions pipeline;      // one Pipeline per worker
   bool thumbnails = true;        // encode a thumbnail per stored scene
   ThumbnailOptions thumbnail;
@@ -116,8 +124,9 @@ class FrameProcessor {
   FrameProcessor& operator=(const FrameProcessor&) = delete;
 
   // Admits a frame or refuses it at once (RESOURCE_EXHAUSTED when
-  // worker_threads + queue_depth requests are in flight, UNAVAILABLE when
-  // shutting down); refused requests get no callback.
+  // worker_threads + queue_depth requests are in flight, or the robot is at
+  // max_robot_in_flight or over max_robot_rate; UNAVAILABLE when shutting
+  // down); refused requests get no callback.
   Status SubmitFrame(FrameRequest request, FrameCallback done);
   Status SubmitQuery(QueryRequest request, QueryCallback done);
 
@@ -134,8 +143,11 @@ class FrameProcessor {
   struct RobotLane;
   using Task = std::function<void(Pipeline&)>;
 
-  // Admits the task make_task builds (under mutex_) or refuses.
-  Status Admit(const std::function<Task()>& make_task);
+  // Admits the task make_task builds (under mutex_), or refuses: at
+  // capacity, or when make_task returns a Status.
+  Status Admit(const std::function<Result<Task>()>& make_task);
+  // The robot's caps, under mutex_: counts the frame in when within them.
+  Status AdmitRobotFrame(RobotLane& lane, const RobotId& robot);
   void WorkerLoop();
   void DeciderLoop();
   void ScheduleDrain(std::shared_ptr<RobotLane> lane);
@@ -146,7 +158,8 @@ class FrameProcessor {
   Result<Described> Describe(Pipeline& pipeline, const std::string& image, bool want_thumbnail) const;
   void DrainLane(RobotLane& lane);
   Result<FrameOutcome> DecideStoreApply(FrameRequest& request, Described& described);
-  void Finished();
+  // A request answered; lane is its robot's (null for a query).
+  void Finished(RobotLane* lane);
 
   const FrameProcessorOptions options_;
   const int capacity_;

@@ -68,6 +68,8 @@ FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
   p.worker_threads = options.worker_threads;
   p.queue_depth = options.queue_depth;
   p.decide_threads = options.decide_threads;
+  p.max_robot_in_flight = options.max_robot_in_flight;
+  p.max_robot_rate = options.max_robot_rate;
   p.pipeline = options.pipeline;
   p.thumbnails = options.thumbnails;
   p.thumbnail = options.thumbnail;

@@ -36,6 +36,13 @@ void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
                  "for a commit)")
       ->capture_default_str();
   app.add_option("--stream-window", o.stream_window, "Frames of one stream in flight")->capture_default_str();
+  app.add_option("--max-robot-in-flight", o.max_robot_in_flight,
+                 "Frames of one robot admitted and unanswered at once; more get RESOURCE_EXHAUSTED (0: no cap)")
+      ->capture_default_str();
+  app.add_option("--max-robot-rate", o.max_robot_rate,
+                 "Frames a second one robot may submit (bursts of one second's frames); more get RESOURCE_EXHAUSTED "
+                 "(0: no cap)")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", o.max_message_bytes, "Largest request message")->capture_default_str();
   app.add_option("--max-image-bytes", o.pipeline.limits.max_bytes, "Largest encoded image")->capture_default_str();
   app.add_option("--max-image-side", o.pipeline.limits.max_side, "Largest image width or height")
@@ -72,6 +79,10 @@ Status ServerOptions::Validate() const {
   if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
   if (decide_threads < 1 || decide_threads > 64) return InvalidArgumentError("--decide-threads must be in [1, 64]");
   if (stream_window < 1 || stream_window > 64) return InvalidArgumentError("--stream-window must be in [1, 64]");
+  if (max_robot_in_flight < 0) return InvalidArgumentError("--max-robot-in-flight must be >= 0");
+  if (!(max_robot_rate >= 0.0 && max_robot_rate <= 1e6)) {
+    return InvalidArgumentError("--max-robot-rate must be in [0, 1e6] frames/s");
+  }
   if (max_message_bytes < 1024 || max_message_bytes > (1LL << 31) - 1) {
     return InvalidArgumentError("--max-message-bytes must be in [1024, 2^31)");
   }

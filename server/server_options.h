@@ -40,6 +40,8 @@ struct ServerOptions {
   int queue_depth = 8;                      // frames admitted beyond the ones in workers; more get RESOURCE_EXHAUSTED
   int decide_threads = 2;                   // threads deciding and committing frames, so pipeline workers never wait on fsync
   int stream_window = 2;                    // frames of one stream in flight at once (flow control)
+  int max_robot_in_flight = 4;              // frames of one robot admitted at once (FrameProcessorOptions); 0: no cap
+  double max_robot_rate = 0.0;              // frames/s of one robot (FrameProcessorOptions); 0: no cap
   std::int64_t max_message_bytes = 20 << 20;  // largest gRPC message accepted (an image plus a little)
   double max_future_skew_s = 86400.0;       // capture times further ahead of the server clock are refused
   int watch_buffer = 1024;                  // loops a slow WatchLoops client may fall behind before it is ended

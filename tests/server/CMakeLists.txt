@@ -11,9 +11,13 @@ placerec_add_test(bad_input_test SOURCES bad_input_test.cc LABEL server LIBS pla
 placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS placerec_server_test_support)
 # Issue 17: hostile and careless clients, bounded (ctest -L abuse; a few seconds each).
 placerec_add_test(frame_cost_test SOURCES frame_cost_test.cc LABEL abuse LIBS placerec_server_test_support)
-foreach(t service_test restart_test bad_input_test overload_test frame_cost_test)
+placerec_add_test(robot_caps_test SOURCES robot_caps_test.cc LABEL abuse LIBS placerec_server_test_support)
+foreach(t service_test restart_test bad_input_test overload_test frame_cost_test robot_caps_test)
   add_dependencies(${t} placerec-server)
 endforeach()
+
+# The per-robot rate cap's token bucket, without a clock.
+placerec_add_test(token_bucket_test SOURCES token_bucket_test.cc LIBS placerec_server_lib)
 
 # Tokens and roles (server/auth.h), without a server.
 placerec_add_test(auth_test SOURCES auth_test.cc LIBS placerec_server_lib)

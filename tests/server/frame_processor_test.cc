@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <future>
 #include <map>
 #include <mutex>
 #include <string>
@@ -21,6 +22,7 @@
 #include "storage/store.h"
 #include "tests/storage/store_test_support.h"
 #include "tests/test_data.h"
+#include "tests/test_frames.h"
 
 namespace placerec::server {
 namespace {
@@ -142,6 +144,86 @@ TEST(FrameProcessorTest, TwoRobotsAndAQueryAtOnceAreAnsweredInOrderStoredAndAppl
   EXPECT_EQ(processor.SubmitFrame(std::move(late), [](Result<FrameOutcome>) { FAIL() << "a refused frame's callback ran"; })
                 .code(),
             StatusCode::kUnavailable);
+}
+
+// Issue 17's per-robot caps. A frame is in flight until its callback has
+// returned, so a callback that waits keeps it there as long as the test needs.
+class RobotCapsTest : public ::testing::Test {
+ protected:
+  FrameRequest Frame(const std::string& robot, double capture_time) const {
+    FrameRequest request;
+    request.robot = RobotId{robot};
+    request.capture_time = capture_time;
+    request.receive_time = 1.7e9;
+    request.image = image_;
+    return request;
+  }
+  std::unique_ptr<FrameProcessor> Processor(const FrameProcessorOptions& options) {
+    return std::make_unique<FrameProcessor>(options, database_, *store_, [](const std::vector<LoopRecord>&) {});
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<Store> store_ = testing::OpenStore(testing::OptionsAt(dir_.File("caps.db")));
+  PlaceDatabase database_{PlaceDatabaseOptions{}};
+
+ private:
+  const std::vector<std::uint8_t> bytes_ =
+      testing::MakeFrame({640, 480}, testing::FrameContent::kNoise, ".jpg").bytes;
+  const std::string image_{bytes_.begin(), bytes_.end()};
+};
+
+TEST_F(RobotCapsTest, ARobotAtItsFramesInFlightIsRefusedAndOthersAreNot) {
+  ASSERT_NE(store_, nullptr);
+  FrameProcessorOptions options;
+  options.max_robot_in_flight = 1;
+  std::unique_ptr<FrameProcessor> processor = Processor(options);
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::promise<Status> first_answer;
+  ASSERT_TRUE(processor
+                  ->SubmitFrame(Frame("r", 1.0),
+                                [&, released](Result<FrameOutcome> r) {
+                                  first_answer.set_value(r.status());
+                                  released.wait();
+                                })
+                  .ok());
+  const Status second = processor->SubmitFrame(Frame("r", 2.0), [](Result<FrameOutcome>) {
+    FAIL() << "a refused frame's callback ran";
+  });
+  EXPECT_EQ(second.code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(second.message().find("robot r has 1 frames in flight"), std::string::npos) << second.ToString();
+  std::promise<Status> other_answer;
+  EXPECT_TRUE(processor->SubmitFrame(Frame("other", 1.0), [&](Result<FrameOutcome> r) {
+    other_answer.set_value(r.status());
+  }).ok()) << "the cap is per robot";
+  release.set_value();
+  EXPECT_TRUE(first_answer.get_future().get().ok());
+  EXPECT_TRUE(other_answer.get_future().get().ok());
+  processor->Shutdown(Clock::now() + std::chrono::seconds(30));
+  EXPECT_EQ(processor->in_flight(), 0);
+}
+
+TEST_F(RobotCapsTest, ARobotOverItsRateIsRefusedAndOthersAreNot) {
+  ASSERT_NE(store_, nullptr);
+  FrameProcessorOptions options;
+  options.max_robot_rate = 0.001;  // a burst of one, then one frame every 1000 s
+  std::unique_ptr<FrameProcessor> processor = Processor(options);
+  std::promise<Status> first_answer;
+  std::promise<Status> other_answer;
+  ASSERT_TRUE(processor->SubmitFrame(Frame("r", 1.0), [&](Result<FrameOutcome> r) {
+    first_answer.set_value(r.status());
+  }).ok());
+  EXPECT_TRUE(first_answer.get_future().get().ok());
+  const Status second = processor->SubmitFrame(Frame("r", 2.0), [](Result<FrameOutcome>) {
+    FAIL() << "a refused frame's callback ran";
+  });
+  EXPECT_EQ(second.code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(second.message().find("robot r is over its rate"), std::string::npos) << second.ToString();
+  EXPECT_TRUE(processor->SubmitFrame(Frame("other", 1.0), [&](Result<FrameOutcome> r) {
+    other_answer.set_value(r.status());
+  }).ok());
+  EXPECT_TRUE(other_answer.get_future().get().ok());
+  processor->Shutdown(Clock::now() + std::chrono::seconds(30));
 }
 
 }  // namespace
