@@ -3,6 +3,7 @@
 # Idempotent and non-interactive; run as root (or through sudo).
 # libcpp-httplib-dev: the web view's HTTP server (server/web_server.h);
 # chromium and a font: the web view's browser test (tests/web/), headless.
+# python3-h2: the HTTP/2 rapid-reset client of the abuse tests (tests/abuse/).
 set -euo pipefail
 
 packages=(
@@ -18,6 +19,7 @@ packages=(
   chromium fonts-dejavu-core
   clang-14 libclang-rt-14-dev
   openssl python3 python3-skimage
+  python3-h2
 )
 
 sudo_cmd=()

@@ -20,6 +20,7 @@ add_library(placerec_server_lib STATIC
   convert.cc
   frame_processor.cc
   token_bucket.cc
+  connection_limits.cc
   loop_feed.cc
   metrics.cc
   credentials.cc

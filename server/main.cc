@@ -17,6 +17,7 @@
 
 #include "core/opencv_threads.h"
 #include "server/auth.h"
+#include "server/connection_limits.h"
 #include "server/credentials.h"
 #include "server/server_options.h"
 #include "server/service.h"
@@ -127,6 +128,7 @@ int Serve(const ServerOptions& options) {
       return kExitFailure;
     }
   }
+  const MemoryTrimmer trimmer(std::chrono::milliseconds(static_cast<int>(options.trim_interval_s * 1000.0)));
   LoopFeed feed;
   FrameProcessor processor(ProcessorOptions(options), database, **store,
                            [&feed](const std::vector<LoopRecord>& loops) { feed.Publish(loops); });
@@ -142,6 +144,7 @@ int Serve(const ServerOptions& options) {
   builder.AddListeningPort(options.listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  ApplyConnectionLimits(options.connection, builder);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {

@@ -28,6 +28,27 @@ void AddNetworkFlags(CLI::App& app, ServerOptions& o) {
       ->check(CLI::ExistingFile);
 }
 
+void AddConnectionFlags(CLI::App& app, ServerOptions& o) {
+  app.add_option("--max-concurrent-streams", o.connection.max_concurrent_streams,
+                 "Calls open at once on one connection (HTTP/2 SETTINGS_MAX_CONCURRENT_STREAMS)")
+      ->capture_default_str();
+  app.add_option("--max-connection-idle", o.connection.max_connection_idle_s,
+                 "Seconds a connection without calls is kept before GOAWAY")
+      ->capture_default_str();
+  app.add_option("--max-connection-age", o.connection.max_connection_age_s,
+                 "Seconds after which every connection gets GOAWAY (0: never; also ends long streams)")
+      ->capture_default_str();
+  app.add_option("--max-connection-age-grace", o.connection.max_connection_age_grace_s,
+                 "Seconds the calls of an aged connection get to finish")
+      ->capture_default_str();
+  app.add_option("--memory-quota", o.connection.memory_quota_mb,
+                 "MB of memory gRPC's transports may allocate (a grpc::ResourceQuota; 0: none)")
+      ->capture_default_str();
+  app.add_option("--trim-interval", o.trim_interval_s,
+                 "Seconds between malloc_trim calls that give freed memory back to the system (0: never)")
+      ->capture_default_str();
+}
+
 void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--workers", o.worker_threads, "Frames processed in parallel")->capture_default_str();
   app.add_option("--queue-depth", o.queue_depth, "Frames admitted beyond those in workers")->capture_default_str();
@@ -79,6 +100,10 @@ Status ServerOptions::Validate() const {
   if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
   if (decide_threads < 1 || decide_threads > 64) return InvalidArgumentError("--decide-threads must be in [1, 64]");
   if (stream_window < 1 || stream_window > 64) return InvalidArgumentError("--stream-window must be in [1, 64]");
+  if (Status s = connection.Validate(); !s.ok()) return s;
+  if (!(trim_interval_s >= 0.0 && trim_interval_s <= 86400.0)) {
+    return InvalidArgumentError("--trim-interval must be in [0, 86400] seconds");
+  }
   if (max_robot_in_flight < 0) return InvalidArgumentError("--max-robot-in-flight must be >= 0");
   if (!(max_robot_rate >= 0.0 && max_robot_rate <= 1e6)) {
     return InvalidArgumentError("--max-robot-rate must be in [0, 1e6] frames/s");
@@ -119,6 +144,7 @@ Result<ServerOptions> ParseServerOptions(int argc, char** argv) {
   app.set_config("--config", "", "Read options from this INI/TOML file (names as on the command line)");
   AddNetworkFlags(app, options);
   AddCapacityFlags(app, options);
+  AddConnectionFlags(app, options);
   AddStorageFlags(app, options);
   cli::PipelineFlags pipeline_flags;
   cli::DatabaseFlags database_flags;

@@ -15,6 +15,7 @@
 #include "core/segmentation/pipeline.h"
 #include "core/status.h"
 #include "core/thumbnail.h"
+#include "server/connection_limits.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -40,6 +41,8 @@ struct ServerOptions {
   int queue_depth = 8;                      // frames admitted beyond the ones in workers; more get RESOURCE_EXHAUSTED
   int decide_threads = 2;                   // threads deciding and committing frames, so pipeline workers never wait on fsync
   int stream_window = 2;                    // frames of one stream in flight at once (flow control)
+  ConnectionLimits connection;              // per connection: streams, idle time, age (gRPC channel arguments)
+  double trim_interval_s = 5.0;             // malloc_trim(0) this often, giving a burst's freed memory back; 0: never
   int max_robot_in_flight = 4;              // frames of one robot admitted at once (FrameProcessorOptions); 0: no cap
   double max_robot_rate = 0.0;              // frames/s of one robot (FrameProcessorOptions); 0: no cap
   std::int64_t max_message_bytes = 20 << 20;  // largest gRPC message accepted (an image plus a little)

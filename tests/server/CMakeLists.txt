@@ -12,7 +12,9 @@ placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS place
 # Issue 17: hostile and careless clients, bounded (ctest -L abuse; a few seconds each).
 placerec_add_test(frame_cost_test SOURCES frame_cost_test.cc LABEL abuse LIBS placerec_server_test_support)
 placerec_add_test(robot_caps_test SOURCES robot_caps_test.cc LABEL abuse LIBS placerec_server_test_support)
-foreach(t service_test restart_test bad_input_test overload_test frame_cost_test robot_caps_test)
+placerec_add_test(connection_abuse_test SOURCES connection_abuse_test.cc LABEL abuse LIBS placerec_server_test_support)
+target_compile_definitions(connection_abuse_test PRIVATE PLACEREC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+foreach(t service_test restart_test bad_input_test overload_test frame_cost_test robot_caps_test connection_abuse_test)
   add_dependencies(${t} placerec-server)
 endforeach()
 

@@ -1,0 +1,88 @@
+#!/usr/bin/python3
+"""Idle clients against a gRPC server, bounded: --connections plain TCP
+connections, each with the HTTP/2 preface and SETTINGS, and on each
+--streams calls opened (HEADERS only, no message: an idle StreamFrames by
+default), all held for --seconds, then closed. Prints one JSON line: the
+connections opened, the streams sent (the server refuses those beyond its
+SETTINGS_MAX_CONCURRENT_STREAMS) and the connections it closed meanwhile.
+Loopback use only; Debian's python3-h2.
+
+    /usr/bin/python3 tests/abuse/idle_clients.py 127.0.0.1:50051 --connections 1000 --seconds 20
+    /usr/bin/python3 tests/abuse/idle_clients.py 127.0.0.1:50051 --connections 5 --streams 100
+"""
+import argparse
+import json
+import selectors
+import socket
+import sys
+import time
+
+import h2.config
+import h2.connection
+import h2.events
+import h2.exceptions
+
+
+def parse_args():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("address", help="HOST:PORT of the server (loopback)")
+    parser.add_argument("--connections", type=int, default=1000)
+    parser.add_argument("--streams", type=int, default=0, help="calls opened on each connection")
+    parser.add_argument("--seconds", type=float, default=20.0, help="how long they are held")
+    parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/StreamFrames")
+    args = parser.parse_args()
+    host, _, port = args.address.rpartition(":")
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        parser.error("loopback addresses only")
+    return args, host, int(port)
+
+
+def open_connection(host, port, args):
+    sock = socket.create_connection((host, port), timeout=5)
+    conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
+    conn.initiate_connection()
+    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
+               ("content-type", "application/grpc"), ("te", "trailers")]
+    opened = 0
+    for _ in range(args.streams):
+        try:
+            conn.send_headers(conn.get_next_available_stream_id(), headers)
+            opened += 1
+        except h2.exceptions.TooManyStreamsError:
+            break
+    sock.sendall(conn.data_to_send())
+    sock.setblocking(False)
+    return sock, conn, opened
+
+
+def main():
+    args, host, port = parse_args()
+    selector = selectors.DefaultSelector()
+    streams = 0
+    for _ in range(args.connections):
+        sock, conn, opened = open_connection(host, port, args)
+        streams += opened
+        selector.register(sock, selectors.EVENT_READ, conn)
+    closed = 0
+    deadline = time.monotonic() + args.seconds
+    while time.monotonic() < deadline and selector.get_map():
+        for key, _ in selector.select(timeout=0.5):
+            sock, conn = key.fileobj, key.data
+            try:
+                data = sock.recv(1 << 16)
+                events = conn.receive_data(data) if data else []
+                sock.sendall(conn.data_to_send())
+            except (ConnectionError, h2.exceptions.ProtocolError):
+                data, events = b"", []
+            if not data or any(isinstance(e, h2.events.ConnectionTerminated) for e in events):
+                selector.unregister(sock)
+                sock.close()
+                closed += 1
+    for key in list(selector.get_map().values()):
+        key.fileobj.close()
+    print(json.dumps({"connections": args.connections, "streams": streams, "closed_by_server": closed}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,89 @@
+#!/usr/bin/python3
+"""HTTP/2 rapid reset (CVE-2023-44487) against a gRPC server, bounded.
+
+One plain TCP connection opens streams (the HEADERS of a unary gRPC call,
+GetStats by default) and resets each at once with RST_STREAM(CANCEL), until
+--streams are sent, --seconds have passed, or the server closes the
+connection. Prints one JSON line: streams sent, seconds, and how it ended.
+Loopback use only; Debian's python3-h2.
+
+    /usr/bin/python3 tests/abuse/rapid_reset.py 127.0.0.1:50051 --streams 20000 --seconds 10
+"""
+import argparse
+import json
+import socket
+import sys
+import time
+
+import h2.config
+import h2.connection
+import h2.errors
+import h2.events
+import h2.exceptions
+
+
+def parse_args():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("address", help="HOST:PORT of the server (loopback)")
+    parser.add_argument("--streams", type=int, default=20000, help="streams to open and reset (at most)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="stop after this long")
+    parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/GetStats", help="the gRPC method")
+    args = parser.parse_args()
+    host, _, port = args.address.rpartition(":")
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        parser.error("loopback addresses only")
+    return args, host, int(port)
+
+
+def drain(sock, conn):
+    """Reads what the server sent without blocking; False once it has closed or sent GOAWAY."""
+    try:
+        data = sock.recv(1 << 16)
+    except BlockingIOError:
+        return True
+    if not data:
+        return False
+    events = conn.receive_data(data)
+    pending = conn.data_to_send()
+    if pending:
+        sock.sendall(pending)
+    return not any(isinstance(e, h2.events.ConnectionTerminated) for e in events)
+
+
+def main():
+    args, host, port = parse_args()
+    sock = socket.create_connection((host, port), timeout=5)
+    conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
+    conn.initiate_connection()
+    sock.sendall(conn.data_to_send())
+    sock.setblocking(False)
+    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
+               ("content-type", "application/grpc"), ("te", "trailers")]
+    start = time.monotonic()
+    sent = 0
+    ended = "count"
+    try:
+        while sent < args.streams:
+            if time.monotonic() - start > args.seconds:
+                ended = "time"
+                break
+            stream_id = conn.get_next_available_stream_id()
+            conn.send_headers(stream_id, headers)
+            conn.reset_stream(stream_id, h2.errors.ErrorCodes.CANCEL)
+            sent += 1
+            if sent % 100 == 0:
+                sock.sendall(conn.data_to_send())
+                if not drain(sock, conn):
+                    ended = "closed by the server"
+                    break
+        sock.setblocking(True)
+        sock.sendall(conn.data_to_send())
+    except (BrokenPipeError, ConnectionResetError, h2.exceptions.ProtocolError) as e:
+        ended = f"closed by the server ({type(e).__name__})"
+    print(json.dumps({"streams": sent, "seconds": round(time.monotonic() - start, 2), "ended": ended}))
+    sock.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
