@@ -9,6 +9,11 @@ Loopback use only; Debian's python3-h2.
 
     /usr/bin/python3 tests/abuse/idle_clients.py 127.0.0.1:50051 --connections 1000 --seconds 20
     /usr/bin/python3 tests/abuse/idle_clients.py 127.0.0.1:50051 --connections 5 --streams 100
+    /usr/bin/python3 tests/abuse/idle_clients.py 127.0.0.1:50051 --connections 1 --streams 1 --trickle 0.1
+
+With --trickle S, every stream then sends its message one byte every S
+seconds (the gRPC frame header of a message as large as --max-message-bytes
+allows, then its bytes), a careless or hostile slow sender.
 """
 import argparse
 import json
@@ -30,6 +35,7 @@ def parse_args():
     parser.add_argument("--streams", type=int, default=0, help="calls opened on each connection")
     parser.add_argument("--seconds", type=float, default=20.0, help="how long they are held")
     parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/StreamFrames")
+    parser.add_argument("--trickle", type=float, default=0.0, help="seconds between the bytes each stream sends")
     args = parser.parse_args()
     host, _, port = args.address.rpartition(":")
     if host not in ("127.0.0.1", "localhost", "::1"):
@@ -55,6 +61,27 @@ def open_connection(host, port, args):
     return sock, conn, opened
 
 
+# A gRPC message header: not compressed, 16 MB long; its bytes never all arrive.
+MESSAGE_HEADER = b"\x00" + (16 << 20).to_bytes(4, "big")
+
+
+def trickle_byte(selector, sent):
+    """Sends the next byte of every stream's message; the count of bytes sent per stream."""
+    byte = MESSAGE_HEADER[sent:sent + 1] or b"\x00"
+    for key in list(selector.get_map().values()):
+        sock, conn = key.fileobj, key.data
+        for stream_id in list(conn.streams):
+            try:
+                conn.send_data(stream_id, byte)
+            except h2.exceptions.ProtocolError:
+                pass
+        try:
+            sock.sendall(conn.data_to_send())
+        except (BlockingIOError, ConnectionError):
+            pass
+    return sent + 1
+
+
 def main():
     args, host, port = parse_args()
     selector = selectors.DefaultSelector()
@@ -64,9 +91,14 @@ def main():
         streams += opened
         selector.register(sock, selectors.EVENT_READ, conn)
     closed = 0
+    trickled = 0
+    next_byte = time.monotonic()
     deadline = time.monotonic() + args.seconds
     while time.monotonic() < deadline and selector.get_map():
-        for key, _ in selector.select(timeout=0.5):
+        if args.trickle > 0 and time.monotonic() >= next_byte:
+            trickled = trickle_byte(selector, trickled)
+            next_byte += args.trickle
+        for key, _ in selector.select(timeout=args.trickle if args.trickle > 0 else 0.5):
             sock, conn = key.fileobj, key.data
             try:
                 data = sock.recv(1 << 16)
@@ -80,7 +112,8 @@ def main():
                 closed += 1
     for key in list(selector.get_map().values()):
         key.fileobj.close()
-    print(json.dumps({"connections": args.connections, "streams": streams, "closed_by_server": closed}))
+    print(json.dumps({"connections": args.connections, "streams": streams, "bytes_per_stream": trickled,
+                      "closed_by_server": closed}))
     return 0
 
 

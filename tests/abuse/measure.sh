@@ -10,12 +10,13 @@
 #   STREAMS=200000 SECONDS_MAX=60 bash tests/abuse/measure.sh rapid-reset   # the issue's long variant
 #   bash tests/abuse/measure.sh idle-connections    # 1,000 connections held 20 s
 #   bash tests/abuse/measure.sh idle-streams        # 500 StreamFrames calls (5 connections x 100) held 20 s
+#   bash tests/abuse/measure.sh slow-sender         # one StreamFrames message sent a byte per 100 ms for 20 s
 #
 # The GetStats probe is the placerec CLI, whose start-up is about 200 ms of
 # each figure (0.20 s against an idle server).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-kind="${1:?rapid-reset, idle-connections or idle-streams}"
+kind="${1:?rapid-reset, idle-connections, idle-streams or slow-sender}"
 shift
 bin="${BUILD_DIR:-build}/bin"
 dir="$(mktemp -d)"
@@ -41,6 +42,10 @@ case "$kind" in
   idle-streams)
     /usr/bin/python3 tests/abuse/idle_clients.py "$address" --connections 5 --streams 100 --seconds 20 \
       > "$dir/client.json" &
+    ;;
+  slow-sender)
+    /usr/bin/python3 tests/abuse/idle_clients.py "$address" --connections 1 --streams 1 --trickle 0.1 \
+      --seconds 20 > "$dir/client.json" &
     ;;
   *) echo "unknown kind $kind" >&2; exit 2 ;;
 esac
