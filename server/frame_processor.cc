@@ -227,8 +227,10 @@ void FrameProcessor::DrainLane(RobotLane& lane) {
     Result<FrameOutcome> outcome = ready.described.ok() ? DecideStoreApply(ready.request, *ready.described)
                                                         : Result<FrameOutcome>(ready.described.status());
     if (outcome.ok()) outcome->timings.queue_ms = ready.queue_ms;
-    ready.done(std::move(outcome));
+    // The place is given back before the answer goes out, so a client that
+    // has its answer finds the place free (the robot's cap too).
     Finished(&lane);
+    ready.done(std::move(outcome));
     lock.lock();
   }
   lane.draining = false;
@@ -293,8 +295,9 @@ Result<QueryOutcome> FrameProcessor::AnswerQuery(Pipeline& pipeline, const Query
 }
 
 void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
-  done(abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(pipeline, request));
+  Result<QueryOutcome> outcome = abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(pipeline, request);
   Finished(nullptr);
+  done(std::move(outcome));
 }
 
 void FrameProcessor::Shutdown(Clock::time_point deadline) {

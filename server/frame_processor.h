@@ -134,7 +134,7 @@ class FrameProcessor {
   // what is left with UNAVAILABLE, and joins the workers. Idempotent.
   void Shutdown(Clock::time_point deadline);
 
-  int in_flight() const;           // admitted and not yet answered
+  int in_flight() const;           // admitted and not yet answered (left just before the callback)
   int capacity() const { return capacity_; }
   int worker_threads() const { return options_.worker_threads; }
 

@@ -136,7 +136,7 @@ TEST(FrameProcessorTest, TwoRobotsAndAQueryAtOnceAreAnsweredInOrderStoredAndAppl
   EXPECT_EQ(testing::ReadAll(*store).size(), static_cast<std::size_t>(2 * kFramesPerRobot));
 
   processor.Shutdown(Clock::now() + std::chrono::seconds(5));
-  EXPECT_EQ(processor.in_flight(), 0);  // a request leaves the count just after its callback
+  EXPECT_EQ(processor.in_flight(), 0);  // a request leaves the count just before its callback
   FrameRequest late;
   late.robot = RobotId{"a"};
   late.capture_time = 1e6;
@@ -146,8 +146,10 @@ TEST(FrameProcessorTest, TwoRobotsAndAQueryAtOnceAreAnsweredInOrderStoredAndAppl
             StatusCode::kUnavailable);
 }
 
-// Issue 17's per-robot caps. A frame is in flight until its callback has
-// returned, so a callback that waits keeps it there as long as the test needs.
+// Issue 17's per-robot caps. A frame is in flight from admission until just
+// before its callback; a worker asks the caller whether it has gone before
+// the pipeline, so a `cancelled` that waits keeps the frame in flight as long
+// as the test needs.
 class RobotCapsTest : public ::testing::Test {
  protected:
   FrameRequest Frame(const std::string& robot, double capture_time) const {
@@ -179,14 +181,15 @@ TEST_F(RobotCapsTest, ARobotAtItsFramesInFlightIsRefusedAndOthersAreNot) {
   std::unique_ptr<FrameProcessor> processor = Processor(options);
   std::promise<void> release;
   std::shared_future<void> released = release.get_future().share();
+  FrameRequest held = Frame("r", 1.0);
+  held.caller.cancelled = [released] {
+    released.wait();
+    return false;
+  };
   std::promise<Status> first_answer;
-  ASSERT_TRUE(processor
-                  ->SubmitFrame(Frame("r", 1.0),
-                                [&, released](Result<FrameOutcome> r) {
-                                  first_answer.set_value(r.status());
-                                  released.wait();
-                                })
-                  .ok());
+  ASSERT_TRUE(processor->SubmitFrame(std::move(held), [&](Result<FrameOutcome> r) {
+    first_answer.set_value(r.status());
+  }).ok());
   const Status second = processor->SubmitFrame(Frame("r", 2.0), [](Result<FrameOutcome>) {
     FAIL() << "a refused frame's callback ran";
   });
@@ -199,6 +202,12 @@ TEST_F(RobotCapsTest, ARobotAtItsFramesInFlightIsRefusedAndOthersAreNot) {
   release.set_value();
   EXPECT_TRUE(first_answer.get_future().get().ok());
   EXPECT_TRUE(other_answer.get_future().get().ok());
+  // Its answer given, the robot's place is free at once.
+  std::promise<Status> third_answer;
+  EXPECT_TRUE(processor->SubmitFrame(Frame("r", 3.0), [&](Result<FrameOutcome> r) {
+    third_answer.set_value(r.status());
+  }).ok());
+  EXPECT_TRUE(third_answer.get_future().get().ok());
   processor->Shutdown(Clock::now() + std::chrono::seconds(30));
   EXPECT_EQ(processor->in_flight(), 0);
 }
