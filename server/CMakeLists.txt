@@ -19,6 +19,8 @@ add_library(placerec_server_lib STATIC
   auth.cc
   convert.cc
   frame_processor.cc
+  token_bucket.cc
+  connection_limits.cc
   loop_feed.cc
   metrics.cc
   credentials.cc

@@ -17,6 +17,7 @@
 
 #include "core/opencv_threads.h"
 #include "server/auth.h"
+#include "server/connection_limits.h"
 #include "server/credentials.h"
 #include "server/server_options.h"
 #include "server/service.h"
@@ -68,6 +69,8 @@ FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
   p.worker_threads = options.worker_threads;
   p.queue_depth = options.queue_depth;
   p.decide_threads = options.decide_threads;
+  p.max_robot_in_flight = options.max_robot_in_flight;
+  p.max_robot_rate = options.max_robot_rate;
   p.pipeline = options.pipeline;
   p.thumbnails = options.thumbnails;
   p.thumbnail = options.thumbnail;
@@ -125,6 +128,7 @@ int Serve(const ServerOptions& options) {
       return kExitFailure;
     }
   }
+  const MemoryTrimmer trimmer(std::chrono::milliseconds(static_cast<int>(options.trim_interval_s * 1000.0)));
   LoopFeed feed;
   FrameProcessor processor(ProcessorOptions(options), database, **store,
                            [&feed](const std::vector<LoopRecord>& loops) { feed.Publish(loops); });
@@ -140,6 +144,7 @@ int Serve(const ServerOptions& options) {
   builder.AddListeningPort(options.listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  ApplyConnectionLimits(options.connection, builder);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
