@@ -41,13 +41,6 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_option("--geometry-model", geometry_model,
                      "the geometric check's model: homography (default) or fundamental")
       ->check(CLI::IsMember({"homography", "fundamental"}));
-  command.add_option("--ransac-sampler", ransac_sampler,
-                     "the geometric check's sampling: prosac-first (PROSAC refuses, uniform RANSAC confirms; "
-                     "default) or uniform")
-      ->check(CLI::IsMember({"prosac-first", "uniform"}));
-  command.add_option("--prosac-gate", o.geometry.prosac_gate,
-                     "prosac-first: share of the inlier floor PROSAC must find for uniform RANSAC to run")
-      ->capture_default_str();
   command.add_option("--min-inliers", o.geometry.min_inliers, "geometric check: fewest RANSAC inliers")
       ->capture_default_str();
   command.add_option("--frame-exact-below", o.frame_cells.exact_below,
@@ -84,8 +77,6 @@ void DatabaseFlags::Register(CLI::App& command) {
 Status DatabaseFlags::Resolve() {
   options.geometry.model = geometry_model == "fundamental" ? GeometricCheckOptions::Model::kFundamental
                                                            : GeometricCheckOptions::Model::kHomography;
-  options.geometry.sampler = ransac_sampler == "uniform" ? GeometricCheckOptions::Sampler::kUniform
-                                                         : GeometricCheckOptions::Sampler::kProsacFirst;
   return options.Validate();
 }
 

@@ -13,7 +13,6 @@ namespace placerec::cli {
 struct DatabaseFlags {
   PlaceDatabaseOptions options;
   std::string geometry_model = "homography";  // homography | fundamental
-  std::string ransac_sampler = "prosac-first";  // prosac-first | uniform
 
   // Registers the flags on `command`.
   void Register(CLI::App& command);

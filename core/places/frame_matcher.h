@@ -56,7 +56,7 @@ QueryFrame QueryFrameOf(std::span<const StoredObject> objects);
 struct FrameMatch {
   // One correspondence per entry, each query point used at most once (the
   // closest stored descriptor keeps it): points_query[i] in c matches
-  // points_other[i] in m; closest descriptors first (what PROSAC samples from).
+  // points_other[i] in m; closest descriptors first.
   std::vector<cv::Point2f> points_query;
   std::vector<cv::Point2f> points_other;
   std::vector<int> query_object;  // per correspondence: c's salient object, or -1

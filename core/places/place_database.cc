@@ -76,7 +76,6 @@ Status PlaceDatabaseOptions::Validate() const {
   if (temporal.history < 1) return InvalidArgumentError("temporal history must be >= 1");
   if (temporal.min_support_inliers < 4) return InvalidArgumentError("temporal min_support_inliers must be >= 4");
   if (!(temporal.carry >= 0.0 && temporal.carry < 1.0)) return InvalidArgumentError("temporal carry must be in [0, 1)");
-  if (!(geometry.prosac_gate > 0.0)) return InvalidArgumentError("geometry prosac_gate must be > 0");
   if (!(geometry.ransac_threshold > 0.0 && geometry.ransac_threshold < 0.1)) {
     return InvalidArgumentError("geometry ransac_threshold must be in (0, 0.1)");
   }
@@ -208,33 +207,20 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   return votes;
 }
 
-namespace {
-
-// The inliers of one RANSAC run with `method`; 0 when no model is found.
-int RansacInliers(const FrameMatch& match, bool homography, int method, double threshold) {
+int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& g) {
+  const double threshold = g.ransac_threshold * std::max(image_size.width, image_size.height);
+  if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
   try {
     cv::Mat mask;
     const cv::Mat model =
-        homography ? cv::findHomography(match.points_query, match.points_other, method, threshold, mask)
-                   : cv::findFundamentalMat(match.points_query, match.points_other, method, threshold, 0.99, mask);
+        g.model == GeometricCheckOptions::Model::kHomography
+            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, threshold, mask)
+            : cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC, threshold, 0.99, mask);
     // When RANSAC finds no model OpenCV leaves the mask unwritten: count nothing then.
     return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
   } catch (const cv::Exception&) {
     return 0;  // degenerate point sets: no geometry to confirm the loop
   }
-}
-
-}  // namespace
-
-int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& g, int floor) {
-  const double threshold = g.ransac_threshold * std::max(image_size.width, image_size.height);
-  if (static_cast<int>(match.points_query.size()) < std::max(g.min_inliers, floor)) return 0;
-  const bool homography = g.model == GeometricCheckOptions::Model::kHomography;
-  const int uniform = homography ? static_cast<int>(cv::RANSAC) : static_cast<int>(cv::FM_RANSAC);
-  if (g.sampler == GeometricCheckOptions::Sampler::kUniform) return RansacInliers(match, homography, uniform, threshold);
-  const int first = RansacInliers(match, homography, cv::USAC_PROSAC, threshold);
-  if (first < g.prosac_gate * floor) return first;
-  return RansacInliers(match, homography, uniform, threshold);
 }
 
 // Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
@@ -258,8 +244,7 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
   if (options_.geometry.enabled) {
     refused_at = TraceStage::kGeometry;
-    const int inliers = GeometricInliers(match, c.image_size, options_.geometry,
-                                         std::min(options_.geometry.min_inliers, options_.temporal.min_support_inliers));
+    const int inliers = GeometricInliers(match, c.image_size, options_.geometry);
     if (inliers < std::min(options_.geometry.min_inliers, options_.temporal.min_support_inliers)) return std::nullopt;
     loop.inliers = inliers;
     loop.score = std::min(1.0, InlierShare(inliers, m) + options_.temporal.carry * support);

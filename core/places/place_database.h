@@ -44,19 +44,6 @@ struct GeometricCheckOptions {
   // looser step-5 thresholds below let through on tour (core/README.md).
   bool enabled = true;
   enum class Model { kFundamental, kHomography } model = Model::kHomography;
-  // How RANSAC samples. kProsacFirst: PROSAC (OpenCV's USAC_PROSAC, the
-  // correspondences with the closest descriptors drawn first; FrameMatch
-  // keeps them in that order) runs first and a candidate it leaves below
-  // the inlier floor is refused; the others are counted by uniform RANSAC,
-  // so every score is uniform RANSAC's as before. Uniform RANSAC alone runs
-  // its 2,000 iterations on every candidate that is no loop; PROSAC stops
-  // early, but on its own settles on smaller planes (castle-P30 0002
-  // against 0001: 102 inliers against 124), which would lower every score
-  // (core/README.md, "Decision cost").
-  enum class Sampler { kUniform, kProsacFirst } sampler = Sampler::kProsacFirst;
-  // kProsacFirst: the share of the inlier floor PROSAC must find for
-  // uniform RANSAC to count the candidate.
-  double prosac_gate = 1.0;
   // RANSAC inlier distance as a share of the current frame's longer side:
   // 3 px at 768 px. A fixed 3 px is 2% of a 160x120 frame, where chance
   // homographies then gather a dozen inliers (the corridor's false loops).
@@ -76,11 +63,10 @@ struct GeometricCheckOptions {
 };
 
 // The geometric check of step 5: the RANSAC inliers of the model through a
-// match's correspondences; 0 when there are fewer correspondences than
-// min_inliers and `floor`, or no model is found. A result below `floor` may
-// come from PROSAC alone (Sampler::kProsacFirst). image_size is the current
-// frame's (the inlier distance is relative to it).
-int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& options, int floor);
+// match's correspondences; 0 when there are fewer than min_inliers or no
+// model is found. image_size is the current frame's (the inlier distance is
+// relative to it).
+int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& options);
 
 // Beyond the paper: temporal consistency over a robot's consecutive frames,
 // as DLoopDetector and RTAB-Map use. A loop of c onto m is supported when

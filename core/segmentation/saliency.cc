@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace placerec {
 
@@ -48,24 +47,22 @@ RegionSizes SizesOf(const SuperpixelGraph& graph, const Grouping& grouping) {
   return sizes;
 }
 
-// Gives every unit (unit_of(v): a piece, or a superpixel) of an oversized
-// object region (over max_area, or over max_keypoints) a region of its own;
-// the emptied region ids are then compacted away.
-template <typename UnitOf>
-void SplitRegions(const SuperpixelGraph& graph, double max_area, double max_keypoints, UnitOf unit_of,
-                  Grouping& grouping) {
+// Gives every piece of an oversized object region (over max_area, or over
+// max_keypoints) a region of its own; the emptied region ids are then
+// compacted away.
+void SplitOversized(const SuperpixelGraph& graph, double max_area, double max_keypoints, Grouping& grouping) {
   const RegionSizes sizes = SizesOf(graph, grouping);
-  std::vector<int> region_of_unit(static_cast<std::size_t>(graph.size()), -1);
+  std::vector<int> region_of_piece(static_cast<std::size_t>(graph.size()), -1);
   for (std::size_t v = 0; v < grouping.region_of.size(); ++v) {
     const std::size_t r = static_cast<std::size_t>(grouping.region_of[v]);
     const bool oversized = sizes.area[r] > max_area || sizes.keypoints[r] > max_keypoints;
     if (grouping.region_kind[r] != RegionKind::kObject || !oversized) continue;
-    int& unit_region = region_of_unit[static_cast<std::size_t>(unit_of(static_cast<int>(v)))];
-    if (unit_region < 0) {
-      unit_region = grouping.region_count();
+    int& piece_region = region_of_piece[static_cast<std::size_t>(grouping.piece_of[v])];
+    if (piece_region < 0) {
+      piece_region = grouping.region_count();
       grouping.region_kind.push_back(RegionKind::kObject);
     }
-    grouping.region_of[v] = unit_region;
+    grouping.region_of[v] = piece_region;
   }
   std::vector<int> compact(grouping.region_kind.size(), -1);
   std::vector<RegionKind> kinds;
@@ -78,15 +75,6 @@ void SplitRegions(const SuperpixelGraph& graph, double max_area, double max_keyp
     r = c;
   }
   grouping.region_kind = std::move(kinds);
-}
-
-// Oversized object regions go back to their pieces (each large superpixel
-// with the small ones given to it); a piece that still holds more than
-// max_keypoints goes back to its superpixels.
-void SplitOversized(const SuperpixelGraph& graph, double max_area, double max_keypoints, Grouping& grouping) {
-  SplitRegions(graph, max_area, max_keypoints, [&](int v) { return grouping.piece_of[static_cast<std::size_t>(v)]; },
-               grouping);
-  SplitRegions(graph, std::numeric_limits<double>::infinity(), max_keypoints, [](int v) { return v; }, grouping);
 }
 
 // Criterion 1 and Section I's "certain number of features": the regions

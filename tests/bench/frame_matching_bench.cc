@@ -10,12 +10,9 @@
 // descriptors (its salient objects) matched with all of c's. For each, on
 // the same thread: the exhaustive search and the cells
 // (core/places/descriptor_cells.h, default options unless --cell-rows,
-// --probe-share or --refinements say otherwise), then the geometric
-// check on the cells' match with uniform RANSAC and with PROSAC first
-// (GeometricCheckOptions::Sampler). It prints
-// median thread CPU times, the ratios, the share of the exhaustive search's
-// correspondences the cells find too, and how often the two samplers agree
-// that a pair passes the default inlier floor.
+// --probe-share or --refinements say otherwise), then the geometric check
+// on the cells' match. It prints median thread CPU times, the ratio, and
+// the share of the exhaustive search's correspondences the cells find too.
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -41,7 +38,6 @@ struct BenchArgs {
   std::vector<std::string> sets = {"castle-P30", "Herz-Jesus-P25"};
   int gap = 4;  // frames apart at most: the pairs that share a view
   DescriptorCellsOptions cells;  // the cells timed against the exhaustive search
-  double prosac_gate = GeometricCheckOptions{}.prosac_gate;  // PROSAC first's gate
 };
 
 struct Frame {
@@ -79,20 +75,14 @@ int Shared(const FrameMatch& a, const FrameMatch& b) {
 }
 
 struct Timings {
-  std::vector<double> prepare_exact, prepare_cells, exact, cells, uniform, prosac;
-  long pairs = 0, exact_correspondences = 0, shared_correspondences = 0, verdicts_differ = 0, verified = 0;
-  long refused_by_prosac = 0;
+  std::vector<double> prepare_exact, prepare_cells, exact, cells, geometry;
+  long pairs = 0, exact_correspondences = 0, shared_correspondences = 0, verified = 0;
 };
 
 void RunSet(const std::vector<Frame>& frames, const BenchArgs& args, Timings& t) {
   const PlaceDatabaseOptions defaults;
   DescriptorCellsOptions exhaustive;
   exhaustive.exact_below = std::numeric_limits<int>::max();
-  GeometricCheckOptions prosac_first = defaults.geometry;
-  prosac_first.sampler = GeometricCheckOptions::Sampler::kProsacFirst;
-  prosac_first.prosac_gate = args.prosac_gate;
-  GeometricCheckOptions uniform = defaults.geometry;
-  uniform.sampler = GeometricCheckOptions::Sampler::kUniform;
   for (std::size_t ci = 0; ci < frames.size(); ++ci) {
     const QueryFrame query = QueryFrameOf(frames[ci].description);
     const cv::Size size = frames[ci].description.image_size;
@@ -107,15 +97,10 @@ void RunSet(const std::vector<Frame>& frames, const BenchArgs& args, Timings& t)
       FrameMatch exact_match, cells_match;
       t.exact.push_back(bench::ThreadCpuMsOf([&] { exact_match = exact->Match(m); }));
       t.cells.push_back(bench::ThreadCpuMsOf([&] { cells_match = cells->Match(m); }));
-      const int floor = defaults.geometry.min_inliers;
-      int uniform_inliers = 0, prosac_inliers = 0;
-      t.uniform.push_back(
-          bench::ThreadCpuMsOf([&] { uniform_inliers = GeometricInliers(cells_match, size, uniform, floor); }));
-      t.prosac.push_back(bench::ThreadCpuMsOf(
-          [&] { prosac_inliers = GeometricInliers(cells_match, size, prosac_first, floor); }));
-      if (uniform_inliers >= floor && prosac_inliers < floor) ++t.refused_by_prosac;
-      if ((uniform_inliers >= floor) != (prosac_inliers >= floor)) ++t.verdicts_differ;
-      if (uniform_inliers >= floor) ++t.verified;
+      int inliers = 0;
+      t.geometry.push_back(
+          bench::ThreadCpuMsOf([&] { inliers = GeometricInliers(cells_match, size, defaults.geometry); }));
+      if (inliers >= defaults.geometry.min_inliers) ++t.verified;
       ++t.pairs;
       t.exact_correspondences += static_cast<long>(exact_match.points_query.size());
       t.shared_correspondences += Shared(exact_match, cells_match);
@@ -135,7 +120,6 @@ int Run(const BenchArgs& args) {
     return 1;
   }
   const double exact = bench::Median(t.exact), cells = bench::Median(t.cells);
-  const double uniform = bench::Median(t.uniform), prosac = bench::Median(t.prosac);
   std::printf("\nper candidate (median of %ld pairs at most %d frames apart, thread CPU ms):\n", t.pairs, args.gap);
   std::printf("  frame prepared, once a decision: exhaustive %.3f, cells %.3f\n", bench::Median(t.prepare_exact),
               bench::Median(t.prepare_cells));
@@ -143,11 +127,8 @@ int Run(const BenchArgs& args) {
   std::printf("  correspondences of the exhaustive search the cells find too: %.1f%% (%ld of %ld)\n",
               100.0 * static_cast<double>(t.shared_correspondences) / static_cast<double>(t.exact_correspondences),
               t.shared_correspondences, t.exact_correspondences);
-  std::printf("  geometric check: uniform RANSAC %.3f, PROSAC first %.3f, uniform / PROSAC first %.1fx\n", uniform,
-              prosac, uniform / prosac);
-  std::printf("  pairs past the inlier floor: %ld with uniform RANSAC, of which PROSAC first refuses %ld;\n"
-              "  the samplers disagree on %ld of all pairs\n",
-              t.verified, t.refused_by_prosac, t.verdicts_differ);
+  std::printf("  geometric check (RANSAC homography) on the cells' match: %.3f; %ld pairs past the inlier floor\n",
+              bench::Median(t.geometry), t.verified);
   return 0;
 }
 
@@ -157,15 +138,13 @@ int Run(const BenchArgs& args) {
 int main(int argc, char** argv) {
   placerec::BenchArgs args;
   args.data = placerec::bench::DefaultDataDir();
-  CLI::App app{"Step 5 against the whole frame: exhaustive search against cells, RANSAC against PROSAC"};
+  CLI::App app{"Step 5 against the whole frame: exhaustive search against cells"};
   app.add_option("--data", args.data, "shared data folder (default $PLACEREC_DATA or ../shared/data)");
   app.add_option("--sets", args.sets, "Strecha sets under strecha-768/")->capture_default_str();
   app.add_option("--gap", args.gap, "pairs at most this many frames apart")->check(CLI::Range(1, 100))->capture_default_str();
   app.add_option("--cell-rows", args.cells.rows_per_cell, "the frame's rows per cell")->capture_default_str();
   app.add_option("--probe-share", args.cells.probe_share, "share of the cells searched")->capture_default_str();
   app.add_option("--refinements", args.cells.refinements, "k-means steps")->capture_default_str();
-  app.add_option("--prosac-gate", args.prosac_gate, "share of the inlier floor PROSAC must find")
-      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   cv::setNumThreads(1);
   return placerec::Run(args);

@@ -84,10 +84,9 @@ TEST(FrameMatcher, TheWholeFrameFindsMoreThanItsObjects) {
   }
 }
 
-// The geometric check with either sampler (GeometricCheckOptions::sampler):
-// the next view passes the inlier floor, a photo of another building does
-// not, and past PROSAC the count is uniform RANSAC's.
-TEST(FrameMatcher, BothSamplersVerifyTheNextViewAndRefuseAnotherPlace) {
+// The geometric check through the cells: the next view passes the inlier
+// floor by far, a photo of another building does not reach it.
+TEST(FrameMatcher, TheGeometricCheckPassesTheNextViewAndRefusesAnotherPlace) {
   PLACEREC_REQUIRE_DATA();
   const std::optional<Views> views = LoadViews();
   ASSERT_TRUE(views.has_value()) << "castle-P30 or Herz-Jesus-P25 photos missing";
@@ -97,20 +96,12 @@ TEST(FrameMatcher, BothSamplersVerifyTheNextViewAndRefuseAnotherPlace) {
   const FrameMatcher matcher(whole, defaults.frame_matching, defaults.frame_cells);
   const FrameMatch next = matcher.Match(views->stored.objects);
   const FrameMatch other = matcher.Match(views->unrelated.objects);
-  int inliers[2] = {0, 0};  // uniform, PROSAC first
-  for (const auto sampler : {GeometricCheckOptions::Sampler::kUniform, GeometricCheckOptions::Sampler::kProsacFirst}) {
-    GeometricCheckOptions geometry = defaults.geometry;
-    geometry.sampler = sampler;
-    const bool first = sampler == GeometricCheckOptions::Sampler::kProsacFirst;
-    const int next_inliers = GeometricInliers(next, query.image_size, geometry, geometry.min_inliers);
-    const int other_inliers = GeometricInliers(other, query.image_size, geometry, geometry.min_inliers);
-    std::printf("%s: next view %d inliers of %zu, Herz-Jesus %d of %zu\n", first ? "PROSAC first" : "uniform",
-                next_inliers, next.points_query.size(), other_inliers, other.points_query.size());
-    EXPECT_GE(next_inliers, 4 * geometry.min_inliers);
-    EXPECT_LT(other_inliers, geometry.min_inliers);
-    inliers[first ? 1 : 0] = next_inliers;
-  }
-  EXPECT_EQ(inliers[1], inliers[0]) << "past PROSAC, uniform RANSAC counts";
+  const int next_inliers = GeometricInliers(next, query.image_size, defaults.geometry);
+  const int other_inliers = GeometricInliers(other, query.image_size, defaults.geometry);
+  std::printf("next view %d inliers of %zu, Herz-Jesus %d of %zu\n", next_inliers, next.points_query.size(),
+              other_inliers, other.points_query.size());
+  EXPECT_GE(next_inliers, 4 * defaults.geometry.min_inliers);
+  EXPECT_LT(other_inliers, defaults.geometry.min_inliers);
 }
 
 TEST(FrameMatcher, AnEmptySceneMatchesNothing) {
