@@ -13,6 +13,9 @@ namespace {
 
 constexpr int kTile = DescriptorRows::kRowPadding;  // query rows per kernel call
 
+// Rows held for `rows` rows: up to a multiple of kRowPadding.
+int PaddedRows(int rows) { return (rows + kTile - 1) / kTile * kTile; }
+
 // Squared distances of kTile query rows (consecutive, padded) to every
 // padded train row: out[r * train_rows + j]. 16-bit products summed in
 // 32 bits are exact (at most 128 * 255^2).
@@ -174,7 +177,7 @@ void DescriptorRows::Append(const cv::Mat& descriptors) {
   CV_Assert(descriptors.empty() || (descriptors.type() == CV_8U && descriptors.cols == kDescriptorLength));
   if (descriptors.rows == 0) return;
   const int rows = rows_ + descriptors.rows;
-  const int padded = (rows + kRowPadding - 1) / kRowPadding * kRowPadding;
+  const int padded = PaddedRows(rows);
   values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
   squared_norms_.resize(static_cast<std::size_t>(padded), 0);
   for (int r = 0; r < descriptors.rows; ++r) {
@@ -190,8 +193,14 @@ void DescriptorRows::Append(const cv::Mat& descriptors) {
   rows_ = rows;
 }
 
+DescriptorRows RowsOf(const cv::Mat& descriptors) {
+  DescriptorRows rows;
+  rows.Append(descriptors);
+  return rows;
+}
+
 void DescriptorRows::AppendRow(const DescriptorRows& other, int row) {
-  const int padded = (rows_ + 1 + kRowPadding - 1) / kRowPadding * kRowPadding;
+  const int padded = PaddedRows(rows_ + 1);
   values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
   squared_norms_.resize(static_cast<std::size_t>(padded), 0);
   std::copy_n(other.row(row), kDescriptorLength, values_.data() + static_cast<std::size_t>(rows_) * kDescriptorLength);
@@ -200,7 +209,7 @@ void DescriptorRows::AppendRow(const DescriptorRows& other, int row) {
 }
 
 void DescriptorRows::Reserve(int rows) {
-  const int padded = (rows + kRowPadding - 1) / kRowPadding * kRowPadding;
+  const int padded = PaddedRows(rows);
   values_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
   squared_norms_.reserve(static_cast<std::size_t>(padded));
 }

@@ -60,6 +60,9 @@ class DescriptorRows {
   int rows_ = 0;
 };
 
+// The rows of a CV_8U matrix with kDescriptorLength columns, widened.
+DescriptorRows RowsOf(const cv::Mat& descriptors);
+
 // A query row's two nearest train rows as squared distances.
 struct NearestTwo {
   static constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::max();

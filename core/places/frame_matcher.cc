@@ -54,16 +54,6 @@ QueryFrame QueryFrameOf(std::span<const StoredObject> objects) {
   return frame;
 }
 
-namespace {
-
-DescriptorRows RowsOf(const cv::Mat& descriptors) {
-  DescriptorRows rows;
-  rows.Append(descriptors);
-  return rows;
-}
-
-}  // namespace
-
 FrameMatcher::FrameMatcher(const QueryFrame& frame, const ObjectMatchOptions& options,
                            const DescriptorCellsOptions& cells)
     : frame_(frame), options_(options), rows_(RowsOf(frame.descriptors)), cells_(rows_, cells) {}

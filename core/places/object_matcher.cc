@@ -25,12 +25,6 @@ std::vector<cv::DMatch> Correspondences(const DescriptorRows& query, const Descr
   return kept;
 }
 
-DescriptorRows RowsOf(const cv::Mat& descriptors) {
-  DescriptorRows rows;
-  rows.Append(descriptors);
-  return rows;
-}
-
 }  // namespace
 
 // The distances are the float square roots OpenCV's BFMatcher reports

@@ -40,12 +40,6 @@ cv::Mat Rows(std::initializer_list<cv::Mat> rows) {
   return all;
 }
 
-DescriptorRows RowsOf(const cv::Mat& m) {
-  DescriptorRows rows;
-  rows.Append(m);
-  return rows;
-}
-
 std::int32_t SquaredDistance(const cv::Mat& a, int ra, const cv::Mat& b, int rb) {
   std::int32_t sum = 0;
   for (int c = 0; c < kDescriptorLength; ++c) {
