@@ -4,6 +4,7 @@ add_library(placerec_places
   descriptor_arena.cc
   descriptor_distance.cc
   descriptor_cells.cc
+  homography_ransac.cc
   object_matcher.cc
   frame_matcher.cc
   min_hash.cc

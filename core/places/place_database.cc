@@ -7,6 +7,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "core/places/homography_ransac.h"
+
 namespace placerec {
 namespace {
 
@@ -210,12 +212,15 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
 int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& g) {
   const double threshold = g.ransac_threshold * std::max(image_size.width, image_size.height);
   if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
+  if (g.model == GeometricCheckOptions::Model::kHomography) {
+    HomographyRansacOptions ransac;
+    ransac.threshold_px = threshold;
+    return HomographyInliers(match.points_query, match.points_other, ransac);
+  }
   try {
     cv::Mat mask;
     const cv::Mat model =
-        g.model == GeometricCheckOptions::Model::kHomography
-            ? cv::findHomography(match.points_query, match.points_other, cv::RANSAC, threshold, mask)
-            : cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC, threshold, 0.99, mask);
+        cv::findFundamentalMat(match.points_query, match.points_other, cv::FM_RANSAC, threshold, 0.99, mask);
     // When RANSAC finds no model OpenCV leaves the mask unwritten: count nothing then.
     return model.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
   } catch (const cv::Exception&) {

@@ -11,9 +11,14 @@
 // the same thread: the exhaustive search and the cells
 // (core/places/descriptor_cells.h, default options unless --cell-rows,
 // --probe-share or --refinements say otherwise), then the geometric check
-// on the cells' match. It prints median thread CPU times, the ratio, and
-// the share of the exhaustive search's correspondences the cells find too.
+// on the cells' match, once with the place database's own RANSAC
+// (core/places/homography_ransac.h) and once with cv::findHomography. It
+// prints median thread CPU times, the ratios, the share of the exhaustive
+// search's correspondences the cells find too, and how the two RANSACs'
+// inlier counts compare.
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -21,6 +26,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "core/places/frame_matcher.h"
@@ -75,9 +81,32 @@ int Shared(const FrameMatch& a, const FrameMatch& b) {
 }
 
 struct Timings {
-  std::vector<double> prepare_exact, prepare_cells, exact, cells, geometry;
-  long pairs = 0, exact_correspondences = 0, shared_correspondences = 0, verified = 0;
+  std::vector<double> prepare_exact, prepare_cells, exact, cells, geometry, opencv_geometry;
+  long pairs = 0, exact_correspondences = 0, shared_correspondences = 0, verified = 0, opencv_verified = 0;
+  long ours_more = 0, opencv_more = 0;  // pairs where one RANSAC counted more inliers than the other
+  double absolute_difference = 0;       // summed over the pairs, in inliers
 };
+
+// The inliers cv::findHomography's RANSAC finds (its default iterations and
+// confidence), as GeometricInliers counted them before homography_ransac.
+int OpenCvInliers(const FrameMatch& match, cv::Size size, const GeometricCheckOptions& g) {
+  if (static_cast<int>(match.points_query.size()) < g.min_inliers) return 0;
+  const double threshold = g.ransac_threshold * std::max(size.width, size.height);
+  cv::Mat mask;
+  const cv::Mat h = cv::findHomography(match.points_query, match.points_other, cv::RANSAC, threshold, mask);
+  return h.empty() || mask.empty() ? 0 : cv::countNonZero(mask);
+}
+
+void CompareRansac(const FrameMatch& match, cv::Size size, const GeometricCheckOptions& g, Timings& t) {
+  int ours = 0, opencv = 0;
+  t.geometry.push_back(bench::ThreadCpuMsOf([&] { ours = GeometricInliers(match, size, g); }));
+  t.opencv_geometry.push_back(bench::ThreadCpuMsOf([&] { opencv = OpenCvInliers(match, size, g); }));
+  t.verified += ours >= g.min_inliers;
+  t.opencv_verified += opencv >= g.min_inliers;
+  t.ours_more += ours > opencv;
+  t.opencv_more += opencv > ours;
+  t.absolute_difference += std::abs(ours - opencv);
+}
 
 void RunSet(const std::vector<Frame>& frames, const BenchArgs& args, Timings& t) {
   const PlaceDatabaseOptions defaults;
@@ -97,10 +126,7 @@ void RunSet(const std::vector<Frame>& frames, const BenchArgs& args, Timings& t)
       FrameMatch exact_match, cells_match;
       t.exact.push_back(bench::ThreadCpuMsOf([&] { exact_match = exact->Match(m); }));
       t.cells.push_back(bench::ThreadCpuMsOf([&] { cells_match = cells->Match(m); }));
-      int inliers = 0;
-      t.geometry.push_back(
-          bench::ThreadCpuMsOf([&] { inliers = GeometricInliers(cells_match, size, defaults.geometry); }));
-      if (inliers >= defaults.geometry.min_inliers) ++t.verified;
+      CompareRansac(cells_match, size, defaults.geometry, t);
       ++t.pairs;
       t.exact_correspondences += static_cast<long>(exact_match.points_query.size());
       t.shared_correspondences += Shared(exact_match, cells_match);
@@ -127,8 +153,12 @@ int Run(const BenchArgs& args) {
   std::printf("  correspondences of the exhaustive search the cells find too: %.1f%% (%ld of %ld)\n",
               100.0 * static_cast<double>(t.shared_correspondences) / static_cast<double>(t.exact_correspondences),
               t.shared_correspondences, t.exact_correspondences);
-  std::printf("  geometric check (RANSAC homography) on the cells' match: %.3f; %ld pairs past the inlier floor\n",
-              bench::Median(t.geometry), t.verified);
+  const double ours = bench::Median(t.geometry), opencv = bench::Median(t.opencv_geometry);
+  std::printf("  geometric check (RANSAC homography) on the cells' match: ours %.3f, cv::findHomography %.3f, "
+              "%.1fx\n", ours, opencv, opencv / ours);
+  std::printf("  pairs past the inlier floor: ours %ld, cv::findHomography %ld; ours counted more on %ld pairs, "
+              "OpenCV on %ld, mean |difference| %.2f inliers\n", t.verified, t.opencv_verified, t.ours_more,
+              t.opencv_more, t.absolute_difference / static_cast<double>(t.pairs));
   return 0;
 }
 

@@ -13,3 +13,5 @@ placerec_add_test(frame_matcher_test SOURCES frame_matcher_test.cc LABEL data
   LIBS placerec_places placerec_segmentation)
 placerec_add_test(descriptor_cells_test SOURCES descriptor_cells_test.cc LABEL data
   LIBS placerec_places placerec_segmentation)
+placerec_add_test(homography_ransac_test SOURCES homography_ransac_test.cc LABEL data
+  LIBS placerec_places placerec_segmentation)
