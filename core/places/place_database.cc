@@ -124,9 +124,10 @@ void PlaceDatabase::SelectIndexObjects(Decision& decision,
   const auto robot = robots_.find(c.robot.value);
   if (robot == robots_.end()) return;  // a robot's first frame: nothing to re-observe yet
   std::set<ObjectKey> promoted;
+  const SceneMatcher matcher(c.objects, options_.matching);  // c's descriptors stacked once for all recent frames
   for (const SceneId earlier_id : robot->second.recent) {
     const StoredScene& earlier = scenes_.at(earlier_id).scene;
-    for (const ObjectPair& pair : MatchSceneObjects(c.objects, earlier.objects, options_.matching).pairs) {
+    for (const ObjectPair& pair : matcher.Match(earlier.objects).pairs) {
       const ObjectKey key{earlier_id, pair.other};
       decision.index_object[static_cast<std::size_t>(pair.query)] = true;
       partners[static_cast<std::size_t>(pair.query)].push_back(key);
