@@ -23,6 +23,10 @@ class FrameIndex {
     scene_of_[index] = id;
   }
 
+  // A frame rehearsed into a scene stored for an earlier frame: the scene
+  // stands for it, and detections onto the scene still name the earlier one.
+  void AddRehearsed(SceneId into, int index) { scene_of_[index] = into; }
+
   Status Report(const SequenceFrame& frame, const std::vector<Loop>& loops, std::vector<Detection>& out) const {
     for (const Loop& loop : loops) {
       const auto m = index_of_.find(loop.scene.value);
@@ -62,7 +66,11 @@ class OursDetector : public Detector {
     run_.decide_ms.push_back(MsSince(start));
     if (!decision.ok()) return FrameError(frame, decision.status());
     database_.Apply(*decision);
-    frames_.Add(decision->scene.id, frame.index);
+    if (decision->rehearsal) {
+      frames_.AddRehearsed(decision->rehearsal->into, frame.index);
+    } else {
+      frames_.Add(decision->scene.id, frame.index);
+    }
     if (traced) trace->push_back(FrameTrace{frame.index, partners, decision_trace.stages});
     ++run_.frames;
     run_.objects_detected += static_cast<long>(scene.salient_objects.size());

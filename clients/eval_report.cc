@@ -47,7 +47,7 @@ void WriteMethodJson(JsonWriter& json, const MethodRun& run, const std::optional
   json.Key("sift_detected").Integer(run.sift_detected).Key("sift_stored").Integer(run.sift_stored);
   json.Key("stored_fraction").Number(Fraction(run.sift_stored, run.sift_detected));
   json.Key("memory_bytes").Integer(static_cast<long long>(run.memory_bytes));
-  json.Key("scenes_stored").Integer(run.scenes_stored);
+  json.Key("scenes_stored").Integer(run.scenes_stored).Key("frames").Integer(run.frames);
   json.Key("memory_per_scene_bytes").Number(MemoryPerScene(run));
   json.Key("median_pipeline_ms").Number(Median(run.describe_ms));
   json.Key("median_decision_ms").Number(Median(run.decide_ms));
@@ -105,6 +105,8 @@ void PrintCounts(const std::vector<MethodRun>& runs) {
   Row("descriptors stored", runs, [&](std::size_t i) {
     return Format("%.1f%%", 100.0 * Fraction(runs[i].sift_stored, runs[i].sift_detected));
   });
+  Row("scenes stored / frames", runs,
+      [&](std::size_t i) { return Count(runs[i].scenes_stored) + " / " + Count(runs[i].frames); });
   Row("database memory (MB)", runs, [&](std::size_t i) { return Format("%.1f", runs[i].memory_bytes / 1e6); });
   Row("memory per stored scene (KB)", runs, [&](std::size_t i) { return Format("%.1f", MemoryPerScene(runs[i]) / 1e3); });
   Row("median frame time, pipeline (ms)", runs, [&](std::size_t i) { return Format("%.1f", Median(runs[i].describe_ms)); });

@@ -56,6 +56,8 @@ struct StoredScene {
   cv::Size image_size;
   int sift_total = 0;                // keypoints detected in the frame
   std::vector<StoredObject> objects; // O_c: its salient objects
+  int weight = 1;                    // frames of this place: 1 + those rehearsed into it (place_database.h)
+  double last_seen = 0.0;            // capture time of the latest of them, seconds
 };
 
 // A matched pair of objects: index in the query scene, index in the other.

@@ -69,6 +69,7 @@ void ToProto(const FrameTimings& timings, v1::StageTimings* out) {
 void ToProto(const FrameOutcome& outcome, v1::SubmitImageResponse* out) {
   out->set_scene_id(outcome.scene.value);
   out->set_new_place(outcome.loops.empty());
+  out->set_rehearsed(outcome.rehearsed);
   for (const LoopRecord& record : outcome.loops) ToProto(record.loop, record.id, out->add_loops());
   ToProto(outcome.counts, out->mutable_counts());
   ToProto(outcome.timings, out->mutable_timings());
@@ -119,6 +120,7 @@ void ToProto(const ServerStats& stats, v1::GetStatsResponse* out) {
   out->set_descriptors(stats.counts.descriptors);
   out->set_robots(stats.counts.robots);
   out->set_loops(stats.counts.loops);
+  out->set_rehearsed_frames(stats.counts.rehearsals);
   out->set_landmarks(static_cast<std::int64_t>(stats.index.landmarks));
   out->set_index_memory_bytes(static_cast<std::int64_t>(stats.index.memory_bytes));
   out->set_database_bytes(stats.database_bytes());

@@ -243,8 +243,8 @@ Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Des
   // same frame sent again after its answer was lost (a restart, a network
   // cut), so it is not stored twice; an earlier time is out of order.
   if (const std::optional<SceneId> stored = database_.FindScene(request.robot, request.capture_time)) {
-    return Status(StatusCode::kAlreadyExists,
-                  "this robot's frame of that capture time is already stored as scene " + std::to_string(stored->value));
+    return Status(StatusCode::kAlreadyExists, "this robot's frame of that capture time is already stored (or "
+                                              "rehearsed) as scene " + std::to_string(stored->value));
   }
   if (const std::optional<double> last = database_.LastCaptureTime(request.robot);
       last && request.capture_time < *last) {
@@ -258,7 +258,8 @@ Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Des
   Result<Decision> decision = database_.Decide(described.scene, request.robot, request.capture_time);
   if (!decision.ok()) return decision.status();
   outcome.timings.decide_ms = MsSince(decide_start);
-  outcome.scene = decision->scene.id;
+  outcome.scene = decision->place();
+  outcome.rehearsed = decision->rehearsal.has_value();
   outcome.counts.index_objects = decision->stats.index_objects;
 
   const Clock::time_point store_start = Clock::now();

@@ -98,7 +98,8 @@ struct FrameTimings {
 };
 
 struct FrameOutcome {
-  SceneId scene;
+  SceneId scene;                  // the frame's new scene, or the one it was rehearsed into
+  bool rehearsed = false;         // not stored: `scene` was strengthened instead (RehearsalOptions)
   std::vector<LoopRecord> loops;  // stored, with ids; best score first
   FrameCounts counts;
   FrameTimings timings;

@@ -88,6 +88,7 @@ void Metrics::RecordQueueDepth(int in_flight) { queue_depth_.Set(in_flight); }
 
 void Metrics::RecordIndex(const PlaceDatabaseStats& s) {
   index_.Add({{"kind", "scenes"}}).Set(static_cast<double>(s.scenes));
+  index_.Add({{"kind", "rehearsals"}}).Set(static_cast<double>(s.rehearsals));
   index_.Add({{"kind", "objects"}}).Set(static_cast<double>(s.objects));
   index_.Add({{"kind", "descriptors"}}).Set(static_cast<double>(s.descriptors));
   index_.Add({{"kind", "landmarks"}}).Set(static_cast<double>(s.landmarks));

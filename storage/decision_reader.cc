@@ -45,6 +45,7 @@ struct DecisionReader::Statements {
   Statement assignments;
   Statement loops;
   Statement loop_pairs;
+  Statement rehearsals;
 };
 
 // One pass over the tables, one scene at a time.
@@ -115,6 +116,8 @@ class DecisionReader::Scan {
     scene.capture_time = row.Double(2);
     scene.image_size = cv::Size(row.Int(3), row.Int(4));
     scene.sift_total = row.Int(5);
+    scene.weight = row.Int(7);
+    scene.last_seen = row.Double(8);
     if (Status s = CheckNoRowsBefore(scene.id); !s.ok()) return s;
     if (Status s = ReadObjects(row.Int(6), scene); !s.ok()) return s;
     if (Status s = ReadAssignments(decision); !s.ok()) return s;
@@ -241,7 +244,8 @@ Result<DecisionReader> DecisionReader::Prepare(Connection& connection) {
   const char* const sql[] = {
       "SELECT end_offset FROM descriptor_file WHERE id = 1",
       "SELECT id, name FROM robots",
-      "SELECT id, robot_id, capture_time, width, height, sift_total, object_count FROM scenes ORDER BY id",
+      "SELECT id, robot_id, capture_time, width, height, sift_total, object_count, weight, "
+      "coalesce(last_seen, capture_time) FROM scenes ORDER BY id",
       "SELECT id, bbox_x, bbox_y, bbox_width, bbox_height, area, saliency, sift_count FROM objects ORDER BY id",
       "SELECT object_id, descriptors, keypoints, descriptor_offset FROM object_features ORDER BY object_id",
       "SELECT decision_scene, object_scene, object_index, landmark_scene, landmark_index FROM landmark_assignments "
@@ -249,13 +253,16 @@ Result<DecisionReader> DecisionReader::Prepare(Connection& connection) {
       "SELECT l.id, l.query_scene, l.other_scene, r.name, s.capture_time, l.score, l.inliers FROM loops l "
       "JOIN scenes s ON s.id = l.other_scene JOIN robots r ON r.id = s.robot_id ORDER BY l.query_scene, l.id",
       "SELECT query_index, other_index, correspondences FROM loop_pairs WHERE loop_id = ?1 ORDER BY position",
+      "SELECT r.name, h.capture_time, h.scene_id FROM rehearsals h JOIN robots r ON r.id = h.robot_id "
+      "ORDER BY h.robot_id, h.capture_time",
   };
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
   std::vector<Statement>& s = *prepared;
   return DecisionReader(connection, std::make_unique<Statements>(Statements{
                                         std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]),
-                                        std::move(s[4]), std::move(s[5]), std::move(s[6]), std::move(s[7])}));
+                                        std::move(s[4]), std::move(s[5]), std::move(s[6]), std::move(s[7]),
+                                        std::move(s[8])}));
 }
 
 // The committed end as this snapshot sees it (the header alone when the
@@ -281,6 +288,17 @@ Status DecisionReader::ForEach(const std::function<Status(Decision&&)>& visit,
     if (Status s = scan.Run(visit); !s.ok()) return s;
   }
   return snapshot->Commit();
+}
+
+Status DecisionReader::ForEachRehearsal(const std::function<Status(const RehearsalRecord&)>& visit) {
+  StatementUse use(statements_->rehearsals);
+  for (;;) {
+    Result<bool> row = use.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return Status::Ok();
+    const RehearsalRecord record{RobotId{std::string(use.Text(0))}, use.Double(1), SceneId{use.Int64(2)}};
+    if (Status s = visit(record); !s.ok()) return s;
+  }
 }
 
 }  // namespace placerec::storage

@@ -16,6 +16,7 @@
 
 #include "core/places/place_database.h"
 #include "storage/sqlite_handle.h"
+#include "storage/store.h"
 
 namespace placerec::storage {
 
@@ -32,6 +33,9 @@ class DecisionReader {
   // to adopt first (Store::ForEachDecision); without, copies.
   Status ForEach(const std::function<Status(Decision&&)>& visit,
                  const std::function<void(ExternalDescriptorMemory)>& adopt);
+
+  // Every stored rehearsal, robot by robot in capture order.
+  Status ForEachRehearsal(const std::function<Status(const RehearsalRecord&)>& visit);
 
  private:
   struct Statements;

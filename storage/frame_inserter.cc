@@ -31,6 +31,8 @@ struct FrameInserter::Statements {
   Statement insert_loop;
   Statement insert_pair;
   Statement set_descriptor_end;
+  Statement rehearse_scene;
+  Statement insert_rehearsal;
 };
 
 FrameInserter::FrameInserter(std::unique_ptr<Statements> statements) : statements_(std::move(statements)) {}
@@ -58,6 +60,9 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
       "INSERT INTO loop_pairs(loop_id, position, query_index, other_index, correspondences) "
       "VALUES (?1, ?2, ?3, ?4, ?5)",
       "UPDATE descriptor_file SET end_offset = ?1 WHERE id = 1",
+      "UPDATE scenes SET weight = weight + 1, last_seen = max(coalesce(last_seen, capture_time), ?3) "
+      "WHERE id = ?1 AND robot_id = ?2 RETURNING capture_time",
+      "INSERT INTO rehearsals(robot_id, capture_time, scene_id, receive_time, overlap) VALUES (?1, ?2, ?3, ?4, ?5)",
   };
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
@@ -65,7 +70,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
   return FrameInserter(std::make_unique<Statements>(
       Statements{std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]), std::move(s[4]), std::move(s[5]),
                  std::move(s[6]), std::move(s[7]), std::move(s[8]), std::move(s[9]), std::move(s[10]),
-                 std::move(s[11]), std::move(s[12])}));
+                 std::move(s[11]), std::move(s[12]), std::move(s[13]), std::move(s[14])}));
 }
 
 Result<std::int64_t> FrameInserter::RobotRow(const RobotId& robot) {
@@ -201,13 +206,48 @@ Status FrameInserter::CheckLoopScene(const StoredScene& scene, const Loop& loop)
   return Status::Ok();
 }
 
-Result<LoopRecord> FrameInserter::InsertLoop(const FrameRecord& frame, const Loop& loop) {
+// A rehearsed frame (Decision::rehearsal): the scene it strengthens must be
+// a stored scene of its robot; returns that scene's capture time.
+Result<double> FrameInserter::Rehearse(const FrameRecord& frame, std::int64_t robot_row) {
+  const Decision& decision = frame.decision;
+  const SceneId into = decision.rehearsal->into;
+  double into_capture_time = 0.0;
+  {
+    StatementUse update(statements_->rehearse_scene);
+    Result<bool> row = update.Bind(1, into.value).Bind(2, robot_row).Bind(3, decision.scene.capture_time).Step();
+    if (!row.ok()) return row.status();
+    if (!*row) {
+      return InvalidFrame(decision.scene, "rehearsed into scene " + std::to_string(into.value) +
+                                             ", which is not a stored scene of robot " + decision.scene.robot.value);
+    }
+    into_capture_time = update.Double(0);
+  }
+  StatementUse insert(statements_->insert_rehearsal);
+  insert.Bind(1, robot_row)
+      .Bind(2, decision.scene.capture_time)
+      .Bind(3, into.value)
+      .Bind(4, frame.receive_time)
+      .Bind(5, decision.rehearsal->overlap);
+  if (Status s = insert.Run(); !s.ok()) {
+    if (s.code() == StatusCode::kAlreadyExists) {
+      return Status(StatusCode::kAlreadyExists, "a frame of robot " + decision.scene.robot.value +
+                                                    " with this capture time is already rehearsed");
+    }
+    return s;
+  }
+  return into_capture_time;
+}
+
+// `query` is the scene that stands for the frame: its own, or the one it
+// was rehearsed into (captured at query_capture_time).
+Result<LoopRecord> FrameInserter::InsertLoop(const FrameRecord& frame, const Loop& loop, SceneId query,
+                                             double query_capture_time) {
   const StoredScene& scene = frame.decision.scene;
   if (Status s = CheckLoopScene(scene, loop); !s.ok()) return s;
-  LoopRecord record{0, scene.id, scene.robot, scene.capture_time, loop, frame.receive_time};
+  LoopRecord record{0, query, scene.robot, query_capture_time, loop, frame.receive_time};
   {
     StatementUse insert(statements_->insert_loop);
-    insert.Bind(1, scene.id.value)
+    insert.Bind(1, query.value)
         .Bind(2, loop.scene.value)
         .Bind(3, loop.score)
         .Bind(4, loop.inliers)
@@ -233,14 +273,21 @@ Result<std::vector<LoopRecord>> FrameInserter::Insert(const FrameRecord& frame, 
   const Decision& decision = frame.decision;
   Result<std::int64_t> robot = RobotRow(decision.scene.robot);
   if (!robot.ok()) return robot.status();
-  if (Status s = InsertScene(frame, *robot); !s.ok()) return s;
-  if (Status s = InsertObjects(decision, landmarks, descriptors); !s.ok()) return s;
-  if (Status s = Promote(decision, landmarks); !s.ok()) return s;
-  if (Status s = InsertAssignments(decision); !s.ok()) return s;
+  double query_capture_time = decision.scene.capture_time;
+  if (decision.rehearsal) {
+    Result<double> into_capture_time = Rehearse(frame, *robot);
+    if (!into_capture_time.ok()) return into_capture_time.status();
+    query_capture_time = *into_capture_time;
+  } else {
+    if (Status s = InsertScene(frame, *robot); !s.ok()) return s;
+    if (Status s = InsertObjects(decision, landmarks, descriptors); !s.ok()) return s;
+    if (Status s = Promote(decision, landmarks); !s.ok()) return s;
+    if (Status s = InsertAssignments(decision); !s.ok()) return s;
+  }
   std::vector<LoopRecord> loops;
   loops.reserve(decision.loops.size());
   for (const Loop& loop : decision.loops) {
-    Result<LoopRecord> record = InsertLoop(frame, loop);
+    Result<LoopRecord> record = InsertLoop(frame, loop, decision.place(), query_capture_time);
     if (!record.ok()) return record.status();
     loops.push_back(std::move(*record));
   }

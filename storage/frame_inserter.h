@@ -1,6 +1,7 @@
 // The SQL that writes one frame: robot, scene, thumbnail, objects and their
 // features (descriptors appended to the descriptor file, their offsets in
-// the rows), promotions, landmark assignments, loops and their pairs, with
+// the rows), promotions, landmark assignments, loops and their pairs (for a
+// rehearsed frame instead: the scene it strengthens and a rehearsals row), with
 // the checks only the database can make (duplicate scene id: ALREADY_EXISTS;
 // a promoted object, landmark or loop scene that is not stored, or that
 // disagrees with what is stored: INVALID_ARGUMENT).
@@ -50,8 +51,9 @@ class FrameInserter {
   Status InsertObjects(const Decision& decision, const FrameLandmarks& landmarks, DescriptorFile& descriptors);
   Status Promote(const Decision& decision, const FrameLandmarks& landmarks);
   Status InsertAssignments(const Decision& decision);
+  Result<double> Rehearse(const FrameRecord& frame, std::int64_t robot_row);
   Status CheckLoopScene(const StoredScene& scene, const Loop& loop);
-  Result<LoopRecord> InsertLoop(const FrameRecord& frame, const Loop& loop);
+  Result<LoopRecord> InsertLoop(const FrameRecord& frame, const Loop& loop, SceneId query, double query_capture_time);
 
   std::unique_ptr<Statements> statements_;
   std::vector<std::uint8_t> scratch_;       // a non-continuous descriptor matrix is copied here

@@ -1,5 +1,6 @@
 #include "storage/frame_validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <string>
@@ -128,6 +129,27 @@ Status ValidateLoops(const Decision& decision) {
   return Status::Ok();
 }
 
+// A rehearsed frame strengthens an earlier scene and changes nothing else
+// in the index (Decision::rehearsal).
+Status ValidateRehearsal(const Decision& decision) {
+  if (!decision.rehearsal) return Status::Ok();
+  const StoredScene& scene = decision.scene;
+  const Decision::Rehearsal& r = *decision.rehearsal;
+  const std::string which = "rehearsed into scene " + std::to_string(r.into.value) + ": ";
+  if (r.into.value < 1 || r.into >= scene.id) return InvalidFrame(scene, which + "not an earlier scene");
+  if (!(r.overlap >= 0.0 && r.overlap <= 1.0)) return InvalidFrame(scene, which + "overlap must be in [0, 1]");
+  const bool indexes = std::find(decision.index_object.begin(), decision.index_object.end(), true) !=
+                       decision.index_object.end();
+  if (indexes || !decision.promoted.empty() || !decision.landmark_of.empty()) {
+    return InvalidFrame(scene, which + "a rehearsed frame has no index object, promotion or landmark");
+  }
+  for (const Loop& loop : decision.loops) {
+    if (loop.scene == r.into) return InvalidFrame(scene, which + "a loop onto the scene it is rehearsed into");
+    if (!loop.pairs.empty()) return InvalidFrame(scene, which + "a loop with object pairs (its objects are not stored)");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<FrameLandmarks> ValidateFrame(const FrameRecord& frame) {
@@ -138,6 +160,7 @@ Result<FrameLandmarks> ValidateFrame(const FrameRecord& frame) {
     return InvalidFrame(frame.decision.scene, "thumbnail is not a JPEG");
   }
   if (Status s = ValidateLoops(frame.decision); !s.ok()) return s;
+  if (Status s = ValidateRehearsal(frame.decision); !s.ok()) return s;
   return ValidateLandmarks(frame.decision);
 }
 

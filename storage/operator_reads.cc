@@ -84,7 +84,8 @@ Result<OperatorReads> OperatorReads::Prepare(Connection& connection) {
       "SELECT query_index, other_index, correspondences FROM loop_pairs WHERE loop_id = ?1 ORDER BY position",
       "SELECT (SELECT count(*) FROM robots), (SELECT count(*) FROM scenes), "
       "(SELECT coalesce(sum(object_count), 0) FROM scenes), (SELECT count(*) FROM objects WHERE is_index = 1), "
-      "(SELECT coalesce(sum(stored_descriptors), 0) FROM scenes), (SELECT count(*) FROM loops)",
+      "(SELECT coalesce(sum(stored_descriptors), 0) FROM scenes), (SELECT count(*) FROM loops), "
+      "(SELECT count(*) FROM rehearsals)",
       // One pass over scenes and one over loops, whatever the number of robots.
       "WITH ends(robot_id, loop_id) AS ("
       "  SELECT s.robot_id, l.id FROM loops l JOIN scenes s ON s.id = l.query_scene "
@@ -249,6 +250,7 @@ Result<StoreCounts> OperatorReads::Counts() {
   counts.index_objects = use.Int64(3);
   counts.descriptors = use.Int64(4);
   counts.loops = use.Int64(5);
+  counts.rehearsals = use.Int64(6);
   return counts;
 }
 

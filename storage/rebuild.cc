@@ -103,12 +103,19 @@ Result<RebuildReport> RebuildIndex(Store& store, PlaceDatabase& database) {
   }
   reader.join();
   if (!read.ok()) return read;  // the database holds what came before the error: discard it
+  read = store.ForEachRehearsal([&](const RehearsalRecord& r) {
+    database.RestoreRehearsal(r.robot, r.capture_time, r.into);
+    ++report.rehearsals;
+    return Status::Ok();
+  });
+  if (!read.ok()) return read;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const PlaceDatabaseStats stats = database.stats();
   spdlog::info(
       "storage: rebuilt the index in {:.2f} s: {} scenes, {} objects ({} index objects), {} descriptors, {} loops; "
-      "{} landmarks, {} robots, {:.1f} MB in memory",
+      "{} rehearsals; {} landmarks, {} robots, {:.1f} MB in memory",
       report.seconds, report.scenes, report.objects, report.index_objects, report.descriptors, report.loops,
+      report.rehearsals,
       stats.landmarks, stats.robots, static_cast<double>(stats.memory_bytes) / 1e6);
   return report;
 }

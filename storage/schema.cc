@@ -114,6 +114,29 @@ const Migration kVersion2{
         "PRAGMA user_version = 2",
     }};
 
+// Version 3: rehearsal (core/places/place_database.h, RehearsalOptions). A
+// scene's weight counts the frames of its place (1 + those rehearsed into
+// it) and last_seen is the latest one's capture time (NULL: its own). A
+// rehearsed frame stores no scene: one row of rehearsals, so that a resend
+// is recognised after a restart as before.
+const Migration kVersion3{
+    3,
+    "scenes.weight, scenes.last_seen, rehearsals",
+    {
+        "ALTER TABLE scenes ADD COLUMN weight INTEGER NOT NULL DEFAULT 1 CHECK (weight >= 1)",
+        "ALTER TABLE scenes ADD COLUMN last_seen REAL",
+        R"sql(CREATE TABLE rehearsals (
+  robot_id     INTEGER NOT NULL REFERENCES robots(id),
+  capture_time REAL NOT NULL,
+  scene_id     INTEGER NOT NULL REFERENCES scenes(id),
+  receive_time REAL NOT NULL,
+  overlap      REAL NOT NULL CHECK (overlap >= 0 AND overlap <= 1),
+  PRIMARY KEY (robot_id, capture_time)
+) STRICT, WITHOUT ROWID)sql",
+        "CREATE INDEX rehearsals_by_scene ON rehearsals(scene_id)",
+        "PRAGMA user_version = 3",
+    }};
+
 constexpr char kSqliteMagic[] = "SQLite format 3";  // and its NUL: the first 16 bytes of the file
 constexpr std::size_t kHeaderBytes = 100;
 
@@ -169,7 +192,7 @@ Status Refused(const Status& s, const std::string& path) {
 }  // namespace
 
 const std::vector<Migration>& Migrations() {
-  static const std::vector<Migration> migrations = {kVersion1, kVersion2};
+  static const std::vector<Migration> migrations = {kVersion1, kVersion2, kVersion3};
   return migrations;
 }
 

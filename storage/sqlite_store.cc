@@ -51,6 +51,11 @@ class SqliteStore final : public Store {
     return reader->decisions().ForEach(visit, adopt);
   }
 
+  Status ForEachRehearsal(const std::function<Status(const RehearsalRecord&)>& visit) override {
+    storage::ReadPool::Lease reader = readers_->Acquire();
+    return reader->decisions().ForEachRehearsal(visit);
+  }
+
   Result<SceneDetails> GetScene(SceneId id) override {
     storage::ReadPool::Lease reader = readers_->Acquire();
     return reader->operator_reads().GetScene(id);

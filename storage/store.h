@@ -50,6 +50,13 @@ struct LoopRecord {
   double found_time = 0.0;        // receive time of the frame c, seconds since the Unix epoch
 };
 
+// A frame rehearsed into a stored scene instead of stored (Decision::rehearsal).
+struct RehearsalRecord {
+  RobotId robot;
+  double capture_time = 0.0;  // the frame's
+  SceneId into;               // the scene it strengthened
+};
+
 // What a committed write gave back.
 struct FrameWritten {
   std::vector<LoopRecord> loops;  // the frame's loops with their new ids, in Decision order
@@ -113,6 +120,7 @@ struct StoreCounts {
   std::int64_t index_objects = 0;
   std::int64_t descriptors = 0;
   std::int64_t loops = 0;
+  std::int64_t rehearsals = 0;             // frames rehearsed into a stored scene instead of stored
   std::int64_t file_bytes = 0;             // main database file
   std::int64_t wal_bytes = 0;              // the -wal file
   std::int64_t descriptor_file_bytes = 0;  // the -descriptors file (descriptor_file.h)
@@ -140,6 +148,10 @@ class Store {
   // is used (PlaceDatabase::AdoptDescriptorMemory). Without `adopt`, copies.
   virtual Status ForEachDecision(const std::function<Status(Decision&&)>& visit,
                                  const std::function<void(ExternalDescriptorMemory)>& adopt) = 0;
+
+  // Calls visit with every stored rehearsal, robot by robot in capture
+  // order (a rebuild gives them to PlaceDatabase::RestoreRehearsal).
+  virtual Status ForEachRehearsal(const std::function<Status(const RehearsalRecord&)>& visit) = 0;
 
   // A scene's metadata, objects and thumbnail; NOT_FOUND when absent.
   virtual Result<SceneDetails> GetScene(SceneId id) = 0;
@@ -184,6 +196,7 @@ struct RebuildReport {
   std::int64_t index_objects = 0;
   std::int64_t descriptors = 0;
   std::int64_t loops = 0;
+  std::int64_t rehearsals = 0;
   double seconds = 0.0;
 };
 

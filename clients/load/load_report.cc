@@ -48,7 +48,8 @@ void WriteCounts(JsonWriter& json, const std::map<std::string, long>& counts) {
 
 void WriteServer(JsonWriter& json, const placerec::v1::GetStatsResponse& s) {
   json.BeginObject();
-  json.Key("scenes").Integer(s.scenes()).Key("loops").Integer(s.loops());
+  json.Key("scenes").Integer(s.scenes()).Key("rehearsed_frames").Integer(s.rehearsed_frames());
+  json.Key("loops").Integer(s.loops());
   json.Key("queued_frames").Integer(s.queued_frames()).Key("worker_threads").Integer(s.worker_threads());
   json.Key("index_memory_bytes").Integer(s.index_memory_bytes());
   json.Key("database_bytes").Integer(s.database_bytes());

@@ -72,6 +72,16 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_option("--temporal-carry", o.temporal.carry,
                      "temporal support: share of the previous loop's score a supported loop adds")
       ->capture_default_str();
+  command.add_flag("--rehearsal,!--no-rehearsal", o.rehearsal.enabled,
+                   "a frame that overlaps one of its robot's newest scenes closely strengthens that scene instead "
+                   "of being stored");
+  command.add_option("--rehearsal-recent", o.rehearsal.recent,
+                     "rehearsal: the robot's newest stored scenes a frame may be rehearsed into")
+      ->capture_default_str();
+  command.add_option("--rehearsal-min-overlap", o.rehearsal.min_overlap,
+                     "rehearsal: fewest correspondences with the scene, as a share of the larger one's stored "
+                     "descriptors")
+      ->capture_default_str();
 }
 
 Status DatabaseFlags::Resolve() {

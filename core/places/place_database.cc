@@ -81,6 +81,12 @@ Status PlaceDatabaseOptions::Validate() const {
   if (!(geometry.ransac_threshold > 0.0 && geometry.ransac_threshold < 0.1)) {
     return InvalidArgumentError("geometry ransac_threshold must be in (0, 0.1)");
   }
+  if (rehearsal.recent < 1 || rehearsal.recent > recent_frames) {
+    return InvalidArgumentError("rehearsal recent must be in [1, recent_frames]");
+  }
+  if (!(rehearsal.min_overlap > 0.0 && rehearsal.min_overlap <= 1.0)) {
+    return InvalidArgumentError("rehearsal min_overlap must be in (0, 1]");
+  }
   return Status::Ok();
 }
 
@@ -88,6 +94,7 @@ StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, d
   StoredScene stored;
   stored.robot = robot;
   stored.capture_time = capture_time;
+  stored.last_seen = capture_time;
   stored.image_size = scene.image_size;
   stored.sift_total = scene.sift_total;
   stored.objects.reserve(scene.salient_objects.size());
@@ -125,9 +132,15 @@ void PlaceDatabase::SelectIndexObjects(Decision& decision,
   if (robot == robots_.end()) return;  // a robot's first frame: nothing to re-observe yet
   std::set<ObjectKey> promoted;
   const SceneMatcher matcher(c.objects, options_.matching);  // c's descriptors stacked once for all recent frames
-  for (const SceneId earlier_id : robot->second.recent) {
+  const std::deque<SceneId>& recent = robot->second.recent;
+  for (std::size_t i = 0; i < recent.size(); ++i) {
+    const SceneId earlier_id = recent[i];
     const StoredScene& earlier = scenes_.at(earlier_id).scene;
-    for (const ObjectPair& pair : matcher.Match(earlier.objects).pairs) {
+    const SceneMatch match = matcher.Match(earlier.objects);
+    if (options_.rehearsal.enabled && recent.size() - i <= static_cast<std::size_t>(options_.rehearsal.recent)) {
+      ConsiderRehearsal(decision, earlier, static_cast<int>(match.points_query.size()));
+    }
+    for (const ObjectPair& pair : match.pairs) {
       const ObjectKey key{earlier_id, pair.other};
       decision.index_object[static_cast<std::size_t>(pair.query)] = true;
       partners[static_cast<std::size_t>(pair.query)].push_back(key);
@@ -135,6 +148,36 @@ void PlaceDatabase::SelectIndexObjects(Decision& decision,
     }
   }
   decision.promoted.assign(promoted.begin(), promoted.end());
+}
+
+namespace {
+
+// A rehearsed frame changes nothing in the index, reports no loop onto the
+// scene it stayed at, and keeps no object pair (its objects are not stored).
+void DropWhatARehearsalDoesNotKeep(Decision& decision) {
+  const SceneId into = decision.rehearsal->into;
+  decision.index_object.assign(decision.scene.objects.size(), false);
+  decision.promoted.clear();
+  decision.landmark_of.clear();
+  for (std::vector<Loop>* loops : {&decision.loops, &decision.hypotheses}) {
+    std::erase_if(*loops, [&](const Loop& loop) { return loop.scene == into; });
+    for (Loop& loop : *loops) loop.pairs.clear();
+  }
+}
+
+}  // namespace
+
+// Rehearsal: the frame overlaps `earlier` (one of its robot's newest scenes)
+// by `correspondences`; it becomes the rehearsal target when that is the
+// largest overlap so far and at least min_overlap.
+void PlaceDatabase::ConsiderRehearsal(Decision& decision, const StoredScene& earlier, int correspondences) const {
+  const int larger = std::max(StoredDescriptors(decision.scene), StoredDescriptors(earlier));
+  if (larger == 0) return;
+  const double overlap = static_cast<double>(correspondences) / larger;
+  if (overlap < options_.rehearsal.min_overlap) return;
+  if (!decision.rehearsal || overlap > decision.rehearsal->overlap) {
+    decision.rehearsal = Decision::Rehearsal{earlier.id, overlap};
+  }
 }
 
 // The landmark a new index object belongs to: the best of the range tree's
@@ -423,12 +466,56 @@ Result<Decision> PlaceDatabase::Decide(const SceneDescription& scene, const Robo
   decision.loops = std::move(compared.loops);
   decision.hypotheses = std::move(compared.hypotheses);
   if (trace != nullptr) FillTrace(decision, outcomes, *trace);
+  if (decision.rehearsal) DropWhatARehearsalDoesNotKeep(decision);
   return decision;
 }
 
-void PlaceDatabase::Apply(const Decision& decision) { Insert(decision, decision.scene); }
+void PlaceDatabase::Apply(const Decision& decision) {
+  if (decision.rehearsal) {
+    Rehearse(decision);
+  } else {
+    Insert(decision, decision.scene);
+  }
+}
+
+void PlaceDatabase::Rehearse(const Decision& decision) {
+  const SceneId into = decision.rehearsal->into;
+  std::unique_lock lock(mutex_);
+  if (const auto it = scenes_.find(into); it != scenes_.end()) {
+    StoredScene& scene = it->second.scene;
+    ++scene.weight;
+    scene.last_seen = std::max(scene.last_seen, decision.scene.capture_time);
+  }
+  RobotState& robot = robots_[decision.scene.robot.value];
+  robot.by_capture_time.emplace(decision.scene.capture_time, into);
+  RememberBestLoop(decision, robot);
+  ++rehearsals_;
+}
+
+void PlaceDatabase::RestoreRehearsal(const RobotId& robot, double capture_time, SceneId into) {
+  std::unique_lock lock(mutex_);
+  robots_[robot.value].by_capture_time.emplace(capture_time, into);
+  ++rehearsals_;
+}
+
+// The decision's best loop or hypothesis, for the temporal support of the
+// robot's next frames.
+void PlaceDatabase::RememberBestLoop(const Decision& decision, RobotState& robot) const {
+  std::optional<Loop> best;
+  for (const std::vector<Loop>* loops : {&decision.loops, &decision.hypotheses}) {
+    for (const Loop& loop : *loops) {
+      if (!best || loop.score > best->score) best = loop;
+    }
+  }
+  robot.recent_best.push_front(std::move(best));
+  while (static_cast<int>(robot.recent_best.size()) > options_.temporal.history) robot.recent_best.pop_back();
+}
 
 void PlaceDatabase::Restore(Decision&& decision) {
+  if (decision.rehearsal) {
+    Rehearse(decision);
+    return;
+  }
   StoredScene scene = std::move(decision.scene);
   Insert(decision, std::move(scene));
 }
@@ -469,14 +556,7 @@ void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
   }
   RobotState& robot = robots_[c.robot.value];
   robot.by_capture_time.emplace(c.capture_time, c.id);
-  std::optional<Loop> best;
-  for (const std::vector<Loop>* loops : {&decision.loops, &decision.hypotheses}) {
-    for (const Loop& loop : *loops) {
-      if (!best || loop.score > best->score) best = loop;
-    }
-  }
-  robot.recent_best.push_front(std::move(best));
-  while (static_cast<int>(robot.recent_best.size()) > options_.temporal.history) robot.recent_best.pop_back();
+  RememberBestLoop(decision, robot);
   std::deque<SceneId>& recent = robot.recent;
   recent.push_back(c.id);
   while (static_cast<int>(recent.size()) > options_.recent_frames) recent.pop_front();
@@ -521,8 +601,8 @@ std::optional<StoredScene> PlaceDatabase::GetScene(SceneId id) const {
 std::optional<double> PlaceDatabase::LastCaptureTime(const RobotId& robot) const {
   std::shared_lock lock(mutex_);
   const auto it = robots_.find(robot.value);
-  if (it == robots_.end() || it->second.recent.empty()) return std::nullopt;
-  return scenes_.at(it->second.recent.back()).scene.capture_time;
+  if (it == robots_.end() || it->second.by_capture_time.empty()) return std::nullopt;
+  return it->second.by_capture_time.rbegin()->first;  // capture times increase: the latest applied
 }
 
 std::optional<SceneId> PlaceDatabase::FindScene(const RobotId& robot, double capture_time) const {
@@ -540,6 +620,7 @@ PlaceDatabaseStats PlaceDatabase::stats() const {
   s.scenes = scenes_.size();
   s.robots = robots_.size();
   s.landmarks = landmarks_.size();
+  s.rehearsals = rehearsals_;
   for (const auto& [id, entry] : scenes_) {
     s.objects += entry.scene.objects.size();
     for (const StoredObject& o : entry.scene.objects) {

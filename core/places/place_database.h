@@ -99,6 +99,25 @@ inline ObjectMatchOptions DefaultFrameMatching() {
   return options;
 }
 
+// Rehearsal (beyond the paper; RTAB-Map's name for it): a frame that
+// re-observes one of its robot's newest stored scenes so closely that
+// storing it would add nothing (standing still, crawling, a second pass
+// seconds later) is answered as usual but not stored: the scene it matched
+// is strengthened instead (StoredScene::weight, last_seen). The database
+// then grows with the places a robot sees, not with its frames.
+struct RehearsalOptions {
+  bool enabled = true;
+  // The robot's newest stored scenes a frame may be rehearsed into: a
+  // robot that stands still or crawls re-observes the scene it stored last.
+  int recent = 2;
+  // Overlap: the object-match correspondences (the ratio test that selects
+  // the index objects) between the frame and the scene, as a share of the
+  // larger of the two's stored descriptors. A relative measure, so frames
+  // of any texture or resolution are judged alike. Measured: core/README.md
+  // "Rehearsal".
+  double min_overlap = 0.5;
+};
+
 struct PlaceDatabaseOptions {
   ObjectMatchOptions matching;   // object matching (ratio test): index objects, landmarks
   ObjectMatchOptions frame_matching = DefaultFrameMatching();  // step 5 (core/frame_matcher.h)
@@ -134,6 +153,7 @@ struct PlaceDatabaseOptions {
   bool probe_with_all_objects = true;
   GeometricCheckOptions geometry;
   TemporalOptions temporal;
+  RehearsalOptions rehearsal;
   DescriptorArenaOptions arena;  // where the stored scenes' descriptors live (huge pages)
 
   Status Validate() const;
@@ -190,8 +210,20 @@ struct Decision {
   // Not stored: after a restart a robot's support starts from its stored loops.
   std::vector<Loop> hypotheses;
   DecisionStats stats;
+  // Set when the frame is rehearsed (RehearsalOptions): `scene` is then not
+  // stored and changes nothing in the index (no index objects, promotions or
+  // landmarks); the scene `into` gains its weight and last-seen time. Its
+  // loops are reported (onto `into` itself none: the robot stayed there),
+  // without object pairs, since the frame's objects are not kept.
+  struct Rehearsal {
+    SceneId into;
+    double overlap = 0.0;  // as RehearsalOptions::min_overlap measures it
+  };
+  std::optional<Rehearsal> rehearsal;
 
   bool new_place() const { return loops.empty(); }
+  // The scene that stands for the frame: its own, or the one it was rehearsed into.
+  SceneId place() const { return rehearsal ? rehearsal->into : scene.id; }
 };
 
 // What the database holds.
@@ -202,6 +234,7 @@ struct PlaceDatabaseStats {
   std::size_t landmarks = 0;
   std::size_t robots = 0;
   std::size_t memory_bytes = 0;  // descriptors, keypoints, index (approximate)
+  std::size_t rehearsals = 0;    // frames rehearsed into a stored scene instead of stored
 };
 
 // The stored form of a pipeline result: its salient objects with their
@@ -235,6 +268,12 @@ class PlaceDatabase {
   void Restore(const Decision& decision) { Apply(decision); }
   void Restore(Decision&& decision);
 
+  // Rebuild, after the decisions: a frame of `robot` captured at
+  // `capture_time` that was rehearsed into `into` (the scene's weight and
+  // last-seen time come back with the scene), so FindScene and
+  // LastCaptureTime know it again.
+  void RestoreRehearsal(const RobotId& robot, double capture_time, SceneId into);
+
   // Rebuild, on a thread that reads decisions ahead of Restore: copies the
   // decision's descriptors into the database's memory now (those in adopted
   // memory stay where they are), so that filling fresh memory runs beside
@@ -260,8 +299,9 @@ class PlaceDatabase {
   // robot with none (rebuilt by Restore like the rest).
   std::optional<double> LastCaptureTime(const RobotId& robot) const;
 
-  // The robot's scene with exactly this capture time, if one was applied:
-  // how a server recognises a frame sent again after a lost answer.
+  // The robot's scene with exactly this capture time, if one was applied
+  // (for a rehearsed frame, the scene it was rehearsed into): how a server
+  // recognises a frame sent again after a lost answer.
   std::optional<SceneId> FindScene(const RobotId& robot, double capture_time) const;
 
   // Walks every scene: O(scenes), so callers poll it, not per frame.
@@ -280,6 +320,9 @@ class PlaceDatabase {
   };
 
   void Insert(const Decision& decision, StoredScene scene);
+  void Rehearse(const Decision& decision);
+  void RememberBestLoop(const Decision& decision, RobotState& robot) const;
+  void ConsiderRehearsal(Decision& decision, const StoredScene& earlier, int correspondences) const;
   const StoredObject* FindObject(const ObjectKey& key) const;
   bool IsIndexObject(const ObjectKey& key) const;
   void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;
@@ -317,6 +360,7 @@ class PlaceDatabase {
   std::unordered_map<std::string, RobotState> robots_;                 // guarded by mutex_
   std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_
   LandmarkIndex landmarks_;                                            // guarded by mutex_
+  std::size_t rehearsals_ = 0;                                         // frames rehearsed; guarded by mutex_
   std::atomic<std::int64_t> next_scene_id_{1};
 };
 

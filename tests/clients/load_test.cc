@@ -25,8 +25,12 @@ void ExpectCountsAddUp(const Struct& j, double frames_due) {
   EXPECT_EQ(Number(j, "sent") + SumOf(dropped), Number(j, "due"));
   EXPECT_EQ(SumOf(Object(j, "answers")) + Number(j, "unanswered"), Number(j, "sent"));
   EXPECT_EQ(Number(Object(j, "answers"), "OK"), Number(j, "accepted"));
-  EXPECT_EQ(Number(Object(j, "server_after"), "scenes") - Number(Object(j, "server_before"), "scenes"),
-            Number(j, "accepted"));
+  // Every accepted frame is stored as a scene or rehearsed into one (the
+  // load client sends the same photos again and again).
+  const auto added = [&](const char* key) {
+    return Number(Object(j, "server_after"), key) - Number(Object(j, "server_before"), key);
+  };
+  EXPECT_EQ(added("scenes") + added("rehearsed_frames"), Number(j, "accepted"));
   const Struct& latency = Object(j, "latency_ms");
   EXPECT_GT(Number(latency, "p50"), 0);
   EXPECT_LE(Number(latency, "p50"), Number(latency, "p95"));

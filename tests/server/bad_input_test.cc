@@ -221,10 +221,13 @@ TEST_F(BadInput, EveryMalformedRequestGetsItsCodeAndChangesNothing) {
   EXPECT_EQ(after.descriptors(), before.descriptors());
   EXPECT_EQ(after.loops(), before.loops());
   EXPECT_EQ(after.robots(), before.robots());
+  EXPECT_EQ(after.rehearsed_frames(), before.rehearsed_frames());
 
-  // Still serving: the next good frame is stored.
+  // Still serving: the next good frame (the same photo again, so it is
+  // rehearsed into the robot's scene rather than stored) is answered.
   ASSERT_TRUE(Submit(*stub_, Good([](auto& r) { r.set_capture_time_us(1'010'000'000); })).ok());
-  EXPECT_EQ(Stats().scenes(), before.scenes() + 1);
+  const v1::GetStatsResponse last = Stats();
+  EXPECT_EQ(last.scenes() + last.rehearsed_frames(), before.scenes() + before.rehearsed_frames() + 1);
   EXPECT_EQ(server_.Terminate(), 0) << server_.log();
 }
 

@@ -160,6 +160,7 @@ TEST(CrashTest, EveryAcknowledgedFrameSurvivesSigkillComplete) {
     StoredScene s = fixture[static_cast<std::size_t>(id) % fixture.size()];
     s.id = SceneId{id};
     s.capture_time = static_cast<double>(id);
+    s.last_seen = s.capture_time;
     return s;
   };
 

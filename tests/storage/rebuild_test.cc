@@ -1,7 +1,9 @@
 // The rebuild through the real pipeline: castle-P30's frames run through
 // Decide, WriteFrame and Apply on a live place database; another database
 // rebuilt from the file must give the same answers: the same stats, every
-// scene, the same Query results, and the same next decision.
+// scene, the same Query results, and the same next decision. The first
+// frames are each sent twice, a second apart (the robot stood still): the
+// second is rehearsed, and the rebuild knows those frames again.
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -25,6 +27,7 @@ void ExpectSameStats(const PlaceDatabaseStats& expected, const PlaceDatabaseStat
   EXPECT_EQ(actual.landmarks, expected.landmarks);
   EXPECT_EQ(actual.robots, expected.robots);
   EXPECT_EQ(actual.memory_bytes, expected.memory_bytes);
+  EXPECT_EQ(actual.rehearsals, expected.rehearsals);
 }
 
 void ExpectSameLoops(const Result<std::vector<Loop>>& expected, const Result<std::vector<Loop>>& actual) {
@@ -53,18 +56,23 @@ TEST(RebuildTest, TheRebuiltIndexGivesTheSameAnswersAsTheOneThatRan) {
   int loops = 0;
   int promotions = 0;
   int joined = 0;
+  int rehearsals = 0;
   const std::size_t held_out = described.size() - 1;  // the last frame is decided after the rebuild
+  constexpr std::size_t kSentTwice = 5;                // frames 0-4, far from the held-out one's temporal history
   {
     std::unique_ptr<Store> store = testing::OpenStore(testing::OptionsAt(path));
     ASSERT_NE(store, nullptr);
-    for (std::size_t i = 0; i < held_out; ++i) {
+    for (std::size_t k = 0; k < held_out + kSentTwice; ++k) {
+      const std::size_t i = k < 2 * kSentTwice ? k / 2 : k - kSentTwice;
       const SequenceFrame& frame = (*frames)[i];
-      Result<Decision> decision = live.Decide(described[i], frame.robot, frame.time);
+      const double t = frame.time + (k < 2 * kSentTwice && k % 2 == 1 ? 1.0 : 0.0);
+      Result<Decision> decision = live.Decide(described[i], frame.robot, t);
       ASSERT_TRUE(decision.ok()) << decision.status().ToString();
       Result<FrameWritten> written =
-          store->WriteFrame(FrameRecord{*decision, 1.7e9 + frame.time, testing::FakeJpeg(500, 3)});
+          store->WriteFrame(FrameRecord{*decision, 1.7e9 + t, testing::FakeJpeg(500, 3)});
       ASSERT_TRUE(written.ok()) << written.status().ToString();
       live.Apply(*decision);
+      rehearsals += decision->rehearsal.has_value();
       loops += static_cast<int>(decision->loops.size());
       promotions += static_cast<int>(decision->promoted.size());
       joined += static_cast<int>(std::count_if(decision->landmark_of.begin(), decision->landmark_of.end(),
@@ -75,6 +83,7 @@ TEST(RebuildTest, TheRebuiltIndexGivesTheSameAnswersAsTheOneThatRan) {
   EXPECT_GT(loops, 0);
   EXPECT_GT(promotions, 0);
   EXPECT_GT(joined, 0);
+  EXPECT_EQ(rehearsals, static_cast<int>(kSentTwice)) << "a frame sent again a second later is rehearsed";
 
   std::unique_ptr<Store> store = testing::OpenStore(testing::OptionsAt(path));
   ASSERT_NE(store, nullptr);
@@ -83,12 +92,22 @@ TEST(RebuildTest, TheRebuiltIndexGivesTheSameAnswersAsTheOneThatRan) {
   ASSERT_TRUE(report.ok()) << report.status().ToString();
   EXPECT_EQ(report->scenes, static_cast<std::int64_t>(held_out));
   EXPECT_EQ(report->loops, loops);
+  EXPECT_EQ(report->rehearsals, rehearsals);
 
   ExpectSameStats(live.stats(), rebuilt.stats());
-  for (std::int64_t id = 1; id <= static_cast<std::int64_t>(held_out); ++id) {
-    const std::optional<StoredScene> expected = live.GetScene(SceneId{id});
-    const std::optional<StoredScene> actual = rebuilt.GetScene(SceneId{id});
-    ASSERT_TRUE(expected && actual) << "scene " << id;
+  for (std::size_t i = 0; i < kSentTwice; ++i) {
+    const SequenceFrame& frame = (*frames)[i];
+    EXPECT_EQ(rebuilt.FindScene(frame.robot, frame.time + 1.0), live.FindScene(frame.robot, frame.time + 1.0));
+    EXPECT_EQ(rebuilt.FindScene(frame.robot, frame.time + 1.0), rebuilt.FindScene(frame.robot, frame.time));
+    ASSERT_TRUE(rebuilt.FindScene(frame.robot, frame.time).has_value());
+    EXPECT_EQ(rebuilt.GetScene(*rebuilt.FindScene(frame.robot, frame.time))->weight, 2);
+  }
+  for (std::size_t i = 0; i < held_out; ++i) {
+    const std::optional<SceneId> id = live.FindScene((*frames)[i].robot, (*frames)[i].time);
+    ASSERT_TRUE(id.has_value()) << "frame " << i;
+    const std::optional<StoredScene> expected = live.GetScene(*id);
+    const std::optional<StoredScene> actual = rebuilt.GetScene(*id);
+    ASSERT_TRUE(expected && actual) << "scene " << id->value;
     testing::ExpectSameScene(*expected, *actual);
   }
   for (std::size_t i : {std::size_t{0}, std::size_t{7}, std::size_t{15}, held_out}) {

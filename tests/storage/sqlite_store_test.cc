@@ -112,6 +112,76 @@ TEST_F(SqliteStoreTest, EveryRecordTypeRoundTripsExactly) {
   for (std::size_t i = 0; i < frames.size(); ++i) testing::ExpectSameDecision(frames[i].decision, read[i]);
 }
 
+// A rehearsed frame (Decision::rehearsal) stores no scene: its scene gains
+// weight and last-seen time, a rehearsals row names it, and its loop is
+// stored onto that scene; a bad rehearsal is refused and writes nothing.
+TEST_F(SqliteStoreTest, ARehearsedFrameStrengthensItsSceneAndABadOneWritesNothing) {
+  std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->WriteFrame(FrameRecord{PlainDecision(RandomScene(SceneId{1}, "r1", 0.0, 3, 9, rng_)), 1.0, {}}).ok());
+  ASSERT_TRUE(store->WriteFrame(FrameRecord{PlainDecision(RandomScene(SceneId{2}, "r2", 5.0, 3, 9, rng_)), 2.0, {}}).ok());
+  const auto rehearsal = [&](SceneId id, const std::string& robot, double t, SceneId into) {
+    Decision d = PlainDecision(RandomScene(id, robot, t, 3, 9, rng_));
+    d.rehearsal = Decision::Rehearsal{into, 0.8};
+    return d;
+  };
+  Decision good = rehearsal(SceneId{3}, "r1", 90.0, SceneId{1});
+  good.loops = {Loop{SceneId{2}, RobotId{"r2"}, 5.0, 0.3, {}, 20}};
+  Result<FrameWritten> written = store->WriteFrame(FrameRecord{good, 3.0, FakeJpeg(100, 1)});
+  ASSERT_TRUE(written.ok()) << written.status().ToString();
+  ASSERT_EQ(written->loops.size(), 1u);
+  EXPECT_EQ(written->loops[0].query_scene, SceneId{1}) << "the loop stands for the scene the frame strengthened";
+  EXPECT_EQ(written->loops[0].query_capture_time, 0.0);
+
+  const StoreCounts before = *store->Counts();
+  EXPECT_EQ(before.scenes, 2);
+  EXPECT_EQ(before.rehearsals, 1);
+  const std::vector<Decision> read = ReadAll(*store);
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].scene.weight, 2);
+  EXPECT_EQ(read[0].scene.last_seen, 90.0);
+  ASSERT_EQ(read[0].loops.size(), 1u);
+  EXPECT_EQ(read[0].loops[0].scene, SceneId{2});
+  std::vector<RehearsalRecord> rehearsals;
+  ASSERT_TRUE(store->ForEachRehearsal([&](const RehearsalRecord& r) {
+    rehearsals.push_back(r);
+    return Status::Ok();
+  }).ok());
+  ASSERT_EQ(rehearsals.size(), 1u);
+  EXPECT_EQ(rehearsals[0].robot, RobotId{"r1"});
+  EXPECT_EQ(rehearsals[0].capture_time, 90.0);
+  EXPECT_EQ(rehearsals[0].into, SceneId{1});
+
+  struct Bad {
+    const char* what;
+    Decision decision;
+    StatusCode code;
+  };
+  std::vector<Bad> bad;
+  bad.push_back({"into another robot's scene", rehearsal(SceneId{4}, "r1", 95.0, SceneId{2}), StatusCode::kInvalidArgument});
+  bad.push_back({"into a scene not stored", rehearsal(SceneId{5}, "r1", 95.0, SceneId{3}), StatusCode::kInvalidArgument});
+  bad.push_back({"the same frame again", rehearsal(SceneId{6}, "r1", 90.0, SceneId{1}), StatusCode::kAlreadyExists});
+  Decision indexes = rehearsal(SceneId{7}, "r1", 95.0, SceneId{1});
+  indexes.index_object[0] = true;
+  indexes.landmark_of = {{{SceneId{7}, 0}, {SceneId{7}, 0}}};
+  bad.push_back({"with an index object", indexes, StatusCode::kInvalidArgument});
+  Decision onto_itself = rehearsal(SceneId{8}, "r1", 95.0, SceneId{1});
+  onto_itself.loops = {Loop{SceneId{1}, RobotId{"r1"}, 0.0, 0.9, {}, 40}};
+  bad.push_back({"a loop onto its own scene", onto_itself, StatusCode::kInvalidArgument});
+  Decision pairs = rehearsal(SceneId{9}, "r1", 95.0, SceneId{1});
+  pairs.loops = {Loop{SceneId{2}, RobotId{"r2"}, 5.0, 0.3, {{0, 1, 5}}, 20}};
+  bad.push_back({"a loop with object pairs", pairs, StatusCode::kInvalidArgument});
+  for (const Bad& b : bad) {
+    const Result<FrameWritten> refused = store->WriteFrame(FrameRecord{b.decision, 4.0, {}});
+    EXPECT_EQ(refused.status().code(), b.code) << b.what << ": " << refused.status().ToString();
+  }
+  const StoreCounts after = *store->Counts();
+  EXPECT_EQ(after.scenes, before.scenes);
+  EXPECT_EQ(after.rehearsals, before.rehearsals);
+  EXPECT_EQ(after.loops, before.loops);
+  EXPECT_EQ(ReadAll(*store)[0].scene.weight, 2);
+}
+
 TEST_F(SqliteStoreTest, WrittenLoopsComeBackWithIncreasingIds) {
   std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
   ASSERT_NE(store, nullptr);

@@ -33,6 +33,7 @@ Decision CrashFrame(const StoredScene& fixture, SceneId id, const RobotId& robot
   d.scene.id = id;
   d.scene.robot = robot;
   d.scene.capture_time = static_cast<double>(id.value);
+  d.scene.last_seen = d.scene.capture_time;
   const int n = static_cast<int>(d.scene.objects.size());
   d.index_object.assign(static_cast<std::size_t>(n), false);
   const bool linked = previous && n >= 2 && previous->objects.size() >= 3;

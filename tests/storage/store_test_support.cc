@@ -38,6 +38,7 @@ StoredScene RandomScene(SceneId id, const std::string& robot, double t, int obje
   scene.id = id;
   scene.robot = RobotId{robot};
   scene.capture_time = t;
+  scene.last_seen = t;
   scene.image_size = cv::Size(768, 512);
   for (int i = 0; i < objects; ++i) {
     StoredObject& o = scene.objects.emplace_back();
@@ -123,6 +124,8 @@ void ExpectSameScene(const StoredScene& expected, const StoredScene& actual) {
   EXPECT_EQ(actual.capture_time, expected.capture_time);
   EXPECT_EQ(actual.image_size, expected.image_size);
   EXPECT_EQ(actual.sift_total, expected.sift_total);
+  EXPECT_EQ(actual.weight, expected.weight) << "scene " << expected.id.value;
+  EXPECT_EQ(actual.last_seen, expected.last_seen) << "scene " << expected.id.value;
   ASSERT_EQ(actual.objects.size(), expected.objects.size()) << "scene " << expected.id.value;
   for (std::size_t i = 0; i < expected.objects.size(); ++i) {
     const StoredObject& e = expected.objects[i];

@@ -77,6 +77,14 @@ class PlaceDatabaseTest : public ::testing::Test {
     return *d;
   }
 
+  // The views of one place below share 7 of their 8 objects, as close as a
+  // robot standing still: the tests of the other steps store every frame.
+  static PlaceDatabaseOptions StoringEveryFrame() {
+    PlaceDatabaseOptions options;
+    options.rehearsal.enabled = false;
+    return options;
+  }
+
   std::mt19937 rng_;
   std::vector<SalientObject> place_a_;
   std::vector<SalientObject> place_b_;
@@ -93,7 +101,7 @@ TEST_F(PlaceDatabaseTest, FirstFrameHasNoIndexObjectsAndIsANewPlace) {
 }
 
 TEST_F(PlaceDatabaseTest, ReobservedObjectsBecomeIndexObjectsOnBothFrames) {
-  PlaceDatabase db(PlaceDatabaseOptions{});
+  PlaceDatabase db(StoringEveryFrame());
   Submit(db, View(place_a_, 0, 8), "r1", 0.0);
   // Objects 4..7 are seen again, 8..11 are new.
   const Decision d = Submit(db, View(place_a_, 4, 8), "r1", 10.0);
@@ -109,7 +117,7 @@ TEST_F(PlaceDatabaseTest, ReobservedObjectsBecomeIndexObjectsOnBothFrames) {
 }
 
 TEST_F(PlaceDatabaseTest, RevisitAfterTheTimeGapIsALoop) {
-  PlaceDatabase db(PlaceDatabaseOptions{});
+  PlaceDatabase db(StoringEveryFrame());
   Submit(db, View(place_a_, 0, 8), "r1", 0.0);
   Submit(db, View(place_a_, 1, 8), "r1", 10.0);
   Submit(db, View(place_b_, 0, 8), "r1", 100.0);
@@ -125,7 +133,7 @@ TEST_F(PlaceDatabaseTest, RevisitAfterTheTimeGapIsALoop) {
 }
 
 TEST_F(PlaceDatabaseTest, SameRobotWithinTheGapIsNoLoopButAnotherRobotIs) {
-  PlaceDatabaseOptions options;
+  PlaceDatabaseOptions options = StoringEveryFrame();
   options.min_time_gap_s = 60.0;
   PlaceDatabase db(options);
   Submit(db, View(place_a_, 0, 8), "r1", 0.0);
@@ -154,7 +162,7 @@ TEST_F(PlaceDatabaseTest, ObjectCountsMustBeClose) {
 }
 
 TEST_F(PlaceDatabaseTest, QueryRanksWithoutWriting) {
-  PlaceDatabase db(PlaceDatabaseOptions{});
+  PlaceDatabase db(StoringEveryFrame());
   Submit(db, View(place_a_, 0, 8), "r1", 0.0);
   Submit(db, View(place_a_, 1, 8), "r1", 10.0);
   Submit(db, View(place_b_, 0, 8), "r1", 100.0);
@@ -189,7 +197,7 @@ TEST_F(PlaceDatabaseTest, ThreeRobotsAndAReaderAtOnceLeaveOneConsistentIndex) {
     for (int f = 0; f < kFrames; ++f) views[r].push_back(View(f % 2 == 0 ? place_a_ : place_b_, f % 3, 8));
   }
   const SceneDescription probe = View(place_a_, 1, 8);
-  PlaceDatabase db(PlaceDatabaseOptions{});
+  PlaceDatabase db(StoringEveryFrame());
   std::atomic<int> robots_done{0};
   std::vector<std::vector<SceneId>> scenes(kRobots);
   std::vector<std::thread> robots;
@@ -244,7 +252,7 @@ void ExpectSameAnswers(const PlaceDatabase& original, const PlaceDatabase& rebui
 }
 
 TEST_F(PlaceDatabaseTest, RestoringTheStoredDecisionsGivesTheSameAnswers) {
-  PlaceDatabase original(PlaceDatabaseOptions{});
+  PlaceDatabase original(StoringEveryFrame());
   std::vector<Decision> stored;
   stored.push_back(Submit(original, View(place_a_, 0, 8), "r1", 0.0));
   stored.push_back(Submit(original, View(place_a_, 1, 8), "r1", 10.0));
@@ -252,13 +260,13 @@ TEST_F(PlaceDatabaseTest, RestoringTheStoredDecisionsGivesTheSameAnswers) {
   stored.push_back(Submit(original, View(place_b_, 1, 8), "r2", 30.0));
   const SceneDescription probe = View(place_a_, 1, 8);
 
-  PlaceDatabase rebuilt(PlaceDatabaseOptions{});
+  PlaceDatabase rebuilt(StoringEveryFrame());
   for (const Decision& d : stored) rebuilt.Restore(d);
   ExpectSameAnswers(original, rebuilt, probe);
 
   // As RebuildIndex does it: descriptors moved in by another thread, then
   // each decision restored by move.
-  PlaceDatabase moved(PlaceDatabaseOptions{});
+  PlaceDatabase moved(StoringEveryFrame());
   std::vector<Decision> copies = stored;
   std::thread reader([&] {
     for (Decision& d : copies) moved.PrepareRestore(d);
@@ -303,6 +311,85 @@ TEST_F(PlaceDatabaseTest, AStoredSceneCopyOwnsItsDescriptorsAfterTheDatabaseIsGo
   }
 }
 
+// Rehearsal: a robot standing still at one place for 100 s (a frame a
+// second, past the 60 s gap) leaves one scene of weight 100; every frame is
+// answered, none closes a loop onto the scene it stayed at, and each is
+// found again by its capture time.
+TEST_F(PlaceDatabaseTest, StandingStillLeavesOneSceneOfGrowingWeight) {
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  const SceneId first = Submit(db, View(place_a_, 0, 8), "r1", 0.0).scene.id;
+  for (int t = 1; t < 100; ++t) {
+    const Decision d = Submit(db, View(place_a_, 0, 8), "r1", t);
+    ASSERT_TRUE(d.rehearsal.has_value()) << "frame at " << t << " s stored";
+    EXPECT_EQ(d.rehearsal->into, first);
+    EXPECT_EQ(d.place(), first);
+    EXPECT_GE(d.rehearsal->overlap, PlaceDatabaseOptions{}.rehearsal.min_overlap);
+    EXPECT_TRUE(d.new_place()) << "a loop onto the scene the robot stayed at, at " << t << " s";
+    EXPECT_TRUE(d.promoted.empty());
+    EXPECT_TRUE(d.landmark_of.empty());
+  }
+  EXPECT_EQ(db.stats().scenes, 1u);
+  EXPECT_EQ(db.stats().rehearsals, 99u);
+  const std::optional<StoredScene> scene = db.GetScene(first);
+  ASSERT_TRUE(scene.has_value());
+  EXPECT_EQ(scene->weight, 100);
+  EXPECT_EQ(scene->last_seen, 99.0);
+  EXPECT_EQ(db.FindScene(RobotId{"r1"}, 50.0), first);
+  EXPECT_EQ(db.LastCaptureTime(RobotId{"r1"}), 99.0);
+
+  PlaceDatabase storing(StoringEveryFrame());
+  for (int t = 0; t < 100; ++t) Submit(storing, View(place_a_, 0, 8), "r1", t);
+  EXPECT_EQ(storing.stats().scenes, 100u);
+}
+
+// Only a close re-observation of the robot's own newest scenes is
+// rehearsed: a view that shares 2 of 6 objects is stored, and so is another
+// robot's frame of the same view.
+TEST_F(PlaceDatabaseTest, AMovedViewAndAnotherRobotAreStored) {
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  Submit(db, View(place_a_, 0, 6), "r1", 0.0);
+  EXPECT_FALSE(Submit(db, View(place_a_, 4, 6), "r1", 10.0).rehearsal.has_value()) << "4 of 6 objects new";
+  EXPECT_FALSE(Submit(db, View(place_a_, 4, 6), "r2", 11.0).rehearsal.has_value()) << "another robot";
+  EXPECT_EQ(db.stats().scenes, 3u);
+  EXPECT_EQ(db.stats().rehearsals, 0u);
+}
+
+// A rehearsed frame at a revisited place still reports the loop (onto the
+// earlier visit, without object pairs: its own objects are not kept).
+TEST_F(PlaceDatabaseTest, ARehearsedFrameStillReportsItsLoop) {
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  Submit(db, View(place_a_, 0, 6), "r1", 0.0);
+  Submit(db, View(place_a_, 4, 6), "r1", 10.0);
+  Submit(db, View(place_b_, 0, 6), "r1", 100.0);
+  Submit(db, View(place_b_, 4, 6), "r1", 110.0);
+  EXPECT_EQ(db.stats().scenes, 4u);
+  const Decision back = Submit(db, View(place_a_, 4, 6), "r1", 200.0);
+  ASSERT_FALSE(back.rehearsal.has_value());
+  ASSERT_FALSE(back.new_place());
+  const Decision again = Submit(db, View(place_a_, 4, 6), "r1", 201.0);
+  ASSERT_TRUE(again.rehearsal.has_value());
+  EXPECT_EQ(again.rehearsal->into, back.scene.id);
+  ASSERT_FALSE(again.new_place());
+  for (const Loop& loop : again.loops) {
+    EXPECT_LE(loop.scene.value, 2) << "a loop onto another place";
+    EXPECT_TRUE(loop.pairs.empty());
+  }
+}
+
+// A rebuild knows the rehearsed frames again (a resend is recognised).
+TEST_F(PlaceDatabaseTest, RestoredRehearsalsAreFoundByCaptureTime) {
+  PlaceDatabase db(PlaceDatabaseOptions{});
+  const Decision first = Submit(db, View(place_a_, 0, 8), "r1", 0.0);
+  ASSERT_TRUE(Submit(db, View(place_a_, 0, 8), "r1", 1.0).rehearsal.has_value());
+  PlaceDatabase rebuilt(PlaceDatabaseOptions{});
+  rebuilt.Restore(first);
+  rebuilt.RestoreRehearsal(RobotId{"r1"}, 1.0, first.scene.id);
+  EXPECT_EQ(rebuilt.FindScene(RobotId{"r1"}, 1.0), first.scene.id);
+  EXPECT_EQ(rebuilt.LastCaptureTime(RobotId{"r1"}), 1.0);
+  EXPECT_EQ(rebuilt.stats().rehearsals, 1u);
+  EXPECT_EQ(rebuilt.stats().scenes, 1u);
+}
+
 TEST(PlaceDatabaseOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_TRUE(PlaceDatabaseOptions{}.Validate().ok());
   PlaceDatabaseOptions bad;
@@ -316,6 +403,12 @@ TEST(PlaceDatabaseOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_FALSE(bad.Validate().ok());
   bad = PlaceDatabaseOptions{};
   bad.arena.chunk_bytes = 4096;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = PlaceDatabaseOptions{};
+  bad.rehearsal.min_overlap = 0.0;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = PlaceDatabaseOptions{};
+  bad.rehearsal.recent = bad.recent_frames + 1;  // overlaps are measured with the recent frames only
   EXPECT_FALSE(bad.Validate().ok());
 }
 
