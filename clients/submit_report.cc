@@ -19,7 +19,7 @@ void SubmitReport::Answered(const std::string& robot, const std::string& path,
   }
   std::lock_guard lock(mu_);
   const placerec::v1::SubmitImageResponse& result = answer.result();
-  ++stored_;
+  ++(result.rehearsed() ? rehearsed_ : stored_);
   new_places_ += result.new_place() ? 1 : 0;
   loop_frames_ += result.loops_size() > 0 ? 1 : 0;
   loops_ += result.loops_size();
@@ -55,9 +55,10 @@ void SubmitReport::Finish(long robots) {
   bar_.Finish();
   std::FILE* out = json_ ? stderr : stdout;
   std::fprintf(out,
-               "submitted %ld frames for %ld robot%s: %ld stored (%ld new places, %ld closing %ld loops), "
-               "%ld failed\n",
-               done_, robots, robots == 1 ? "" : "s", stored_, new_places_, loop_frames_, loops_, failed_);
+               "submitted %ld frames for %ld robot%s: %ld stored, %ld rehearsed into a stored scene (%ld new "
+               "places, %ld closing %ld loops), %ld failed\n",
+               done_, robots, robots == 1 ? "" : "s", stored_, rehearsed_, new_places_, loop_frames_, loops_,
+               failed_);
   std::fflush(out);
 }
 
@@ -72,7 +73,8 @@ void SubmitReport::PrintResult(const std::string& robot, const std::string& path
     JsonWriter json;
     json.BeginObject();
     json.Key("input").String(path).Key("robot_id").String(robot);
-    json.Key("scene_id").Integer(result.scene_id()).Key("new_place").Bool(result.new_place());
+    json.Key("scene_id").Integer(result.scene_id()).Key("rehearsed").Bool(result.rehearsed());
+    json.Key("new_place").Bool(result.new_place());
     json.Key("loops").BeginArray();
     for (const placerec::v1::LoopMatch& loop : result.loops()) WriteLoopMatch(json, loop);
     json.EndArray();

@@ -55,6 +55,7 @@ class SubmitReport {
   ProgressBar bar_;
   long done_ = 0;
   long stored_ = 0;
+  long rehearsed_ = 0;  // answered without a new scene: each strengthened a stored one
   long new_places_ = 0;
   long loop_frames_ = 0;  // frames that closed at least one loop
   long loops_ = 0;

@@ -91,6 +91,8 @@ void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResp
   out->set_height(s.image_size.height);
   out->set_sift_keypoints(s.sift_total);
   out->set_stored_descriptors(s.stored_descriptors);
+  out->set_weight(s.weight);
+  out->set_last_seen_us(ToMicros(s.last_seen));
   for (const ObjectSummary& o : scene.objects) {
     v1::SceneObject* object = out->add_objects();
     object->set_index(o.index);

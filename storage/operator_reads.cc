@@ -14,7 +14,7 @@ namespace {
   "s.id, r.name, s.capture_time, s.receive_time, s.width, s.height, s.sift_total, s.stored_descriptors, "  \
   "s.object_count, "                                                                                        \
   "(SELECT count(*) FROM objects o WHERE o.id >= s.id * 65536 AND o.id < (s.id + 1) * 65536 AND o.is_index = 1), " \
-  "EXISTS (SELECT 1 FROM thumbnails t WHERE t.scene_id = s.id)"
+  "EXISTS (SELECT 1 FROM thumbnails t WHERE t.scene_id = s.id), s.weight, coalesce(s.last_seen, s.capture_time)"
 
 // A loop with both its scenes' robots and times, for ListLoops (?1 after id,
 // ?2 ?3 found-time window, ?4 robot or NULL, ?6 scene or NULL); ORDER BY and
@@ -39,6 +39,8 @@ SceneSummary ReadSummary(const StatementUse& row) {
   s.object_count = row.Int(8);
   s.index_object_count = row.Int(9);
   s.has_thumbnail = row.Int(10) != 0;
+  s.weight = row.Int(11);
+  s.last_seen = row.Double(12);
   return s;
 }
 

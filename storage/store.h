@@ -86,6 +86,8 @@ struct SceneSummary {
   int object_count = 0;        // salient objects
   int index_object_count = 0;
   bool has_thumbnail = false;
+  int weight = 1;              // frames of its place: 1 + those rehearsed into it
+  double last_seen = 0.0;      // the latest of them's capture time, seconds
 };
 
 struct SceneDetails {

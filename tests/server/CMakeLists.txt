@@ -7,6 +7,7 @@ target_compile_options(placerec_server_test_support PRIVATE ${PLACEREC_WARNINGS}
 placerec_add_test(service_test SOURCES service_test.cc LABEL server
   LIBS placerec_server_test_support placerec_segmentation placerec_places)
 placerec_add_test(restart_test SOURCES restart_test.cc LABEL server LIBS placerec_server_test_support)
+placerec_add_test(rehearsal_test SOURCES rehearsal_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(bad_input_test SOURCES bad_input_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS placerec_server_test_support)
 # Issue 17: hostile and careless clients, bounded (ctest -L abuse; a few seconds each).
