@@ -4,6 +4,9 @@
 # libcpp-httplib-dev: the web view's HTTP server (server/web_server.h);
 # chromium and a font: the web view's browser test (tests/web/), headless.
 # python3-h2: the HTTP/2 rapid-reset client of the abuse tests (tests/abuse/).
+# nginx: the proxy in front that bounds connection abuse (docker/nginx/), run
+# by the abuse tests on a port and prefix of their own (the package's own
+# service, if the init system starts it, is not used).
 set -euo pipefail
 
 packages=(
@@ -19,7 +22,7 @@ packages=(
   chromium fonts-dejavu-core
   clang-14 libclang-rt-14-dev
   openssl python3 python3-skimage
-  python3-h2
+  python3-h2 nginx
 )
 
 sudo_cmd=()

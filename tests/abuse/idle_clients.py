@@ -36,6 +36,7 @@ def parse_args():
     parser.add_argument("--seconds", type=float, default=20.0, help="how long they are held")
     parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/StreamFrames")
     parser.add_argument("--trickle", type=float, default=0.0, help="seconds between the bytes each stream sends")
+    parser.add_argument("--source", default="", help="local address to connect from (e.g. 127.0.0.2: another client)")
     args = parser.parse_args()
     host, _, port = args.address.rpartition(":")
     if host not in ("127.0.0.1", "localhost", "::1"):
@@ -44,7 +45,7 @@ def parse_args():
 
 
 def open_connection(host, port, args):
-    sock = socket.create_connection((host, port), timeout=5)
+    sock = socket.create_connection((host, port), timeout=5, source_address=(args.source, 0) if args.source else None)
     conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
     conn.initiate_connection()
     headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),

@@ -4,10 +4,13 @@
 One plain TCP connection opens streams (the HEADERS of a unary gRPC call,
 GetStats by default) and resets each at once with RST_STREAM(CANCEL), until
 --streams are sent, --seconds have passed, or the server closes the
-connection. Prints one JSON line: streams sent, seconds, and how it ended.
-Loopback use only; Debian's python3-h2.
+connection; with --reconnect, a closed connection is replaced by a new one
+(what an attacker does against a proxy that closes a connection after N
+requests). Prints one JSON line: streams sent, connections, seconds, and how
+the last connection ended. Loopback use only; Debian's python3-h2.
 
     /usr/bin/python3 tests/abuse/rapid_reset.py 127.0.0.1:50051 --streams 20000 --seconds 10
+    /usr/bin/python3 tests/abuse/rapid_reset.py 127.0.0.1:50050 --reconnect --source 127.0.0.2
 """
 import argparse
 import json
@@ -28,6 +31,9 @@ def parse_args():
     parser.add_argument("--streams", type=int, default=20000, help="streams to open and reset (at most)")
     parser.add_argument("--seconds", type=float, default=10.0, help="stop after this long")
     parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/GetStats", help="the gRPC method")
+    parser.add_argument("--reconnect", action="store_true",
+                        help="when the peer closes the connection, open another and go on (a proxy's per-connection bound)")
+    parser.add_argument("--source", default="", help="local address to connect from (e.g. 127.0.0.2: another client)")
     args = parser.parse_args()
     host, _, port = args.address.rpartition(":")
     if host not in ("127.0.0.1", "localhost", "::1"):
@@ -50,23 +56,24 @@ def drain(sock, conn):
     return not any(isinstance(e, h2.events.ConnectionTerminated) for e in events)
 
 
-def main():
-    args, host, port = parse_args()
-    sock = socket.create_connection((host, port), timeout=5)
+def connect(args, host, port):
+    source = (args.source, 0) if args.source else None
+    sock = socket.create_connection((host, port), timeout=5, source_address=source)
     conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
     conn.initiate_connection()
     sock.sendall(conn.data_to_send())
     sock.setblocking(False)
-    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
-               ("content-type", "application/grpc"), ("te", "trailers")]
-    start = time.monotonic()
+    return sock, conn
+
+
+def reset_streams(sock, conn, headers, budget, deadline):
+    """Opens and resets streams on one connection until `budget` are sent,
+    the deadline passes or the peer closes it; (sent, why it ended)."""
     sent = 0
-    ended = "count"
     try:
-        while sent < args.streams:
-            if time.monotonic() - start > args.seconds:
-                ended = "time"
-                break
+        while sent < budget:
+            if time.monotonic() > deadline:
+                return sent, "time"
             stream_id = conn.get_next_available_stream_id()
             conn.send_headers(stream_id, headers)
             conn.reset_stream(stream_id, h2.errors.ErrorCodes.CANCEL)
@@ -74,14 +81,33 @@ def main():
             if sent % 100 == 0:
                 sock.sendall(conn.data_to_send())
                 if not drain(sock, conn):
-                    ended = "closed by the server"
-                    break
+                    return sent, "closed by the server"
         sock.setblocking(True)
         sock.sendall(conn.data_to_send())
+        return sent, "count"
     except (BrokenPipeError, ConnectionResetError, h2.exceptions.ProtocolError) as e:
-        ended = f"closed by the server ({type(e).__name__})"
-    print(json.dumps({"streams": sent, "seconds": round(time.monotonic() - start, 2), "ended": ended}))
-    sock.close()
+        return sent, f"closed by the server ({type(e).__name__})"
+
+
+def main():
+    args, host, port = parse_args()
+    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
+               ("content-type", "application/grpc"), ("te", "trailers")]
+    start = time.monotonic()
+    deadline = start + args.seconds
+    sent = 0
+    connections = 0
+    ended = "count"
+    while sent < args.streams and time.monotonic() <= deadline:
+        sock, conn = connect(args, host, port)
+        connections += 1
+        n, ended = reset_streams(sock, conn, headers, args.streams - sent, deadline)
+        sent += n
+        sock.close()
+        if not (args.reconnect and ended.startswith("closed")):
+            break
+    print(json.dumps({"streams": sent, "connections": connections, "seconds": round(time.monotonic() - start, 2),
+                      "ended": ended}))
     return 0
 
 
