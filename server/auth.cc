@@ -171,6 +171,17 @@ const char* RpcName(Rpc rpc) {
   return "unknown RPC";
 }
 
+std::optional<Rpc> RpcOfPath(std::string_view path) {
+  constexpr std::string_view kService = "/placerec.v1.PlaceRecognition/";
+  if (path.substr(0, kService.size()) != kService) return std::nullopt;
+  const std::string_view method = path.substr(kService.size());
+  for (const Rpc rpc : {Rpc::kSubmitImage, Rpc::kStreamFrames, Rpc::kQueryPlace, Rpc::kListLoops, Rpc::kWatchLoops,
+                        Rpc::kGetScene, Rpc::kGetStats}) {
+    if (method == RpcName(rpc)) return rpc;
+  }
+  return std::nullopt;
+}
+
 Result<std::vector<TokenGrant>> ParseTokenFile(std::string_view text) {
   std::vector<TokenGrant> grants;
   std::unordered_map<std::string_view, int> line_of_token;  // views into `text`
@@ -217,6 +228,13 @@ Status TokenAuthorizer::AuthorizeMetadata(const CallMetadata& metadata, Rpc rpc,
     return PermissionDenied(Describe(*grant) + " may not call " + RpcName(rpc));
   }
   return CheckRobot(*grant, rpc, robot_id);
+}
+
+Status TokenAuthorizer::AuthenticateMetadata(const CallMetadata& metadata) const {
+  if (!enabled_) return Status::Ok();
+  const Result<std::string_view> token = BearerToken(metadata);
+  if (!token.ok()) return token.status();
+  return Find(*token) == nullptr ? Unauthenticated("unknown token") : Status::Ok();
 }
 
 Result<TokenAuthorizer> LoadTokenAuthorizer(const std::string& tokens_file) {

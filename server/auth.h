@@ -34,6 +34,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -52,6 +53,10 @@ enum class Rpc { kSubmitImage, kStreamFrames, kQueryPlace, kListLoops, kWatchLoo
 
 // "SubmitImage", ... as in the proto.
 const char* RpcName(Rpc rpc);
+
+// The RPC a gRPC method path names ("/placerec.v1.PlaceRecognition/SubmitImage"),
+// or nullopt for any other path.
+std::optional<Rpc> RpcOfPath(std::string_view path);
 
 // One line of the token file.
 struct TokenGrant {
@@ -97,6 +102,10 @@ class TokenAuthorizer {
   // The same decision on metadata given directly (what Authorize reads from
   // the call).
   Status AuthorizeMetadata(const CallMetadata& metadata, Rpc rpc, std::string_view robot_id = {}) const;
+
+  // A known token of either role (UNAUTHENTICATED otherwise): for a call
+  // that is in no row of the role table.
+  Status AuthenticateMetadata(const CallMetadata& metadata) const;
 
  private:
   // The grant holding `token`, or null. Every grant is compared, each in time

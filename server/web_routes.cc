@@ -26,12 +26,16 @@ using Handler = std::function<Result<Reply>(ServiceContext&, const httplib::Requ
 Reply Json(std::string body) { return {kJson, std::move(body)}; }
 
 // The request's Authorization headers as the gRPC metadata the authorizer
-// reads, so that both ports make one decision.
-Status Authorize(const TokenAuthorizer& authorizer, const httplib::Request& request, Rpc rpc) {
+// reads, so that both ports make one decision. Views into `request`.
+CallMetadata MetadataOf(const httplib::Request& request) {
   CallMetadata metadata;
   const auto [first, last] = request.headers.equal_range("Authorization");
   for (auto it = first; it != last; ++it) metadata.emplace("authorization", grpc::string_ref(it->second));
-  return authorizer.AuthorizeMetadata(metadata, rpc);
+  return metadata;
+}
+
+Status Authorize(const TokenAuthorizer& authorizer, const httplib::Request& request, Rpc rpc) {
+  return authorizer.AuthorizeMetadata(MetadataOf(request), rpc);
 }
 
 // A path is the client's text: bounded and printable before it is logged.
@@ -67,6 +71,25 @@ httplib::Server::Handler Guard(ServiceContext& context, const char* route, std::
     context.metrics.RecordRequest(route, static_cast<grpc::StatusCode>(status.code()),
                                   std::chrono::duration<double>(Clock::now() - start).count());
   };
+}
+
+// nginx's auth_request in front of the gRPC port (docker/nginx/front.conf.template):
+// may the call on X-Original-URI go on? Decided on its path and its
+// Authorization header before nginx passes on any of its body: 200, or 401
+// / 403 with the reason, which nginx answers the client with (gRPC's
+// UNAUTHENTICATED and PERMISSION_DENIED). The role table of auth.h for
+// placerec.v1's calls, a known token for any other path, none for the
+// health service (as on the gRPC port). A robot call's robot id is in its
+// body: the handler still checks it.
+Result<Reply> AuthorizeGrpcCall(ServiceContext& context, const httplib::Request& request) {
+  const std::string path = request.get_header_value("X-Original-URI");
+  if (path.rfind("/grpc.health.v1.Health/", 0) == 0) return Reply{"text/plain", ""};
+  const CallMetadata metadata = MetadataOf(request);
+  const std::optional<Rpc> rpc = RpcOfPath(path);
+  const Status status = rpc ? context.authorizer.AuthorizeMetadata(metadata, *rpc)
+                            : context.authorizer.AuthenticateMetadata(metadata);
+  if (!status.ok()) return status;
+  return Reply{"text/plain", ""};
 }
 
 Result<Reply> Stats(ServiceContext& context, const httplib::Request& request) {
@@ -191,6 +214,7 @@ void RegisterWebRoutes(httplib::Server& http, ServiceContext& context) {
   http.Get("/api/loops", Guard(context, "WebLoops", Rpc::kListLoops, Loops));
   http.Get(R"(/api/scenes/([^/]*))", Guard(context, "WebScene", Rpc::kGetScene, Scene));
   http.Get(R"(/api/scenes/([^/]*)/thumbnail\.jpg)", Guard(context, "WebThumbnail", Rpc::kGetScene, Thumbnail));
+  http.Get("/auth/grpc", Guard(context, "WebAuthGrpc", std::nullopt, AuthorizeGrpcCall));
   http.Get(".*", Guard(context, "WebPage", std::nullopt, Page));
   http.Post(".*", MethodNotAllowed);
   http.Put(".*", MethodNotAllowed);

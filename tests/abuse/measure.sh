@@ -31,8 +31,10 @@ dir="$(mktemp -d)"
 nginx_pid=""
 trap 'kill "$server" $nginx_pid 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$dir"' EXIT
 
+web=()
+if [ -n "${VIA_NGINX:-}" ]; then web=(--http-listen 127.0.0.1:0 --http-port-file "$dir/http_port"); fi
 "$bin/placerec-server" --insecure --listen 127.0.0.1:0 --port-file "$dir/port" --metrics-listen "" \
-  --db "$dir/a.db" --log-level warn "$@" 2> "$dir/server.log" &
+  --db "$dir/a.db" --log-level warn "${web[@]}" "$@" 2> "$dir/server.log" &
 server=$!
 for _ in $(seq 100); do [ -s "$dir/port" ] && break; sleep 0.1; done
 address="$(cat "$dir/port")"
@@ -42,8 +44,9 @@ client_args=()
 if [ -n "${VIA_NGINX:-}" ]; then
   front_port="$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
   mkdir -p "$dir/nginx" && chmod 777 "$dir/nginx"
+  for _ in $(seq 100); do [ -s "$dir/http_port" ] && break; sleep 0.1; done
   sed -e "s|@PREFIX@|$dir/nginx|g" -e "s|@LISTEN@|127.0.0.1:$front_port|g" -e "s|@UPSTREAM@|$address|g" \
-    docker/nginx/front.conf.template > "$dir/nginx/nginx.conf"
+    -e "s|@WEB@|$(cat "$dir/http_port")|g" docker/nginx/front.conf.template > "$dir/nginx/nginx.conf"
   /usr/sbin/nginx -p "$dir/nginx" -c "$dir/nginx/nginx.conf" -g 'daemon off;' 2> "$dir/nginx/stderr" &
   nginx_pid=$!
   for _ in $(seq 50); do (exec 3<>"/dev/tcp/127.0.0.1/$front_port") 2>/dev/null && break; sleep 0.1; done

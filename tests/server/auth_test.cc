@@ -288,5 +288,27 @@ TEST_F(TokenFileTest, AParseErrorNamesTheFileAndTheLine) {
   EXPECT_EQ(authorizer.status().message(), "tokens file " + path + ": line 2: token is shorter than 16 characters");
 }
 
+// What nginx's auth_request is answered from (server/web_routes.cc, /auth/grpc).
+TEST(RpcOfPathTest, NamesPlacerecMethodsOnly) {
+  EXPECT_EQ(RpcOfPath("/placerec.v1.PlaceRecognition/SubmitImage"), Rpc::kSubmitImage);
+  EXPECT_EQ(RpcOfPath("/placerec.v1.PlaceRecognition/GetStats"), Rpc::kGetStats);
+  EXPECT_EQ(RpcOfPath("/placerec.v1.PlaceRecognition/Bogus"), std::nullopt);
+  EXPECT_EQ(RpcOfPath("/placerec.v1.PlaceRecognition/SubmitImageX"), std::nullopt);
+  EXPECT_EQ(RpcOfPath("/grpc.health.v1.Health/Check"), std::nullopt);
+  EXPECT_EQ(RpcOfPath(""), std::nullopt);
+}
+
+TEST(AuthenticateMetadataTest, AnyKnownTokenOfEitherRole) {
+  const TokenAuthorizer authorizer = FleetAuthorizer();
+  const std::vector<std::pair<std::string, std::string>> robot = {{"authorization", std::string("Bearer ") + kAlphaToken}};
+  const std::vector<std::pair<std::string, std::string>> op = {{"authorization", std::string("Bearer ") + kOperatorToken}};
+  const std::vector<std::pair<std::string, std::string>> unknown = {{"authorization", "Bearer not-a-token-we-know"}};
+  EXPECT_TRUE(authorizer.AuthenticateMetadata(MetadataOf(robot)).ok());
+  EXPECT_TRUE(authorizer.AuthenticateMetadata(MetadataOf(op)).ok());
+  EXPECT_EQ(authorizer.AuthenticateMetadata(MetadataOf(unknown)).code(), StatusCode::kUnauthenticated);
+  EXPECT_EQ(authorizer.AuthenticateMetadata(CallMetadata{}).code(), StatusCode::kUnauthenticated);
+  EXPECT_TRUE(TokenAuthorizer().AuthenticateMetadata(CallMetadata{}).ok()) << "authorization off";
+}
+
 }  // namespace
 }  // namespace placerec::server
