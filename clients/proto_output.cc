@@ -105,6 +105,7 @@ void WriteScene(JsonWriter& json, const placerec::v1::GetSceneResponse& scene) {
   json.Key("width").Integer(scene.width()).Key("height").Integer(scene.height());
   json.Key("sift_keypoints").Integer(scene.sift_keypoints());
   json.Key("stored_descriptors").Integer(scene.stored_descriptors());
+  json.Key("weight").Integer(scene.weight()).Key("last_seen_us").Integer(scene.last_seen_us());
   json.Key("thumbnail_bytes").Integer(static_cast<long long>(scene.thumbnail_jpeg().size()));
   json.Key("objects").BeginArray();
   for (const placerec::v1::SceneObject& object : scene.objects()) WriteObject(json, object);
@@ -114,7 +115,8 @@ void WriteScene(JsonWriter& json, const placerec::v1::GetSceneResponse& scene) {
 
 void WriteStats(JsonWriter& json, const placerec::v1::GetStatsResponse& stats) {
   json.BeginObject();
-  json.Key("scenes").Integer(stats.scenes()).Key("objects").Integer(stats.objects());
+  json.Key("scenes").Integer(stats.scenes()).Key("rehearsed_frames").Integer(stats.rehearsed_frames());
+  json.Key("objects").Integer(stats.objects());
   json.Key("index_objects").Integer(stats.index_objects());
   json.Key("descriptors").Integer(stats.descriptors());
   json.Key("robots").Integer(stats.robots()).Key("loops").Integer(stats.loops());

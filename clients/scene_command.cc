@@ -28,6 +28,10 @@ void PrintText(const placerec::v1::GetSceneResponse& s) {
               FormatTimeUs(s.receive_time_us()).c_str(), s.width(), s.height());
   std::printf("  SIFT keypoints %d, stored descriptors %d, %d salient objects\n", s.sift_keypoints(),
               s.stored_descriptors(), s.objects_size());
+  if (s.weight() > 1) {
+    std::printf("  seen in %d frames (%d rehearsed into it), last %s\n", s.weight(), s.weight() - 1,
+                FormatTimeUs(s.last_seen_us()).c_str());
+  }
   if (s.objects_size() == 0) return;
   std::printf("  %3s  %-20s %9s %8s %5s  %s\n", "#", "box (x,y wxh)", "area", "saliency", "SIFT", "landmark");
   for (const placerec::v1::SceneObject& o : s.objects()) {

@@ -23,6 +23,7 @@ void PrintText(const std::string& address, const placerec::v1::GetStatsResponse&
               s.worker_threads(), s.queued_frames());
   std::printf("  scenes          %10lld   robots      %6lld\n", static_cast<long long>(s.scenes()),
               static_cast<long long>(s.robots()));
+  std::printf("  rehearsed frames %9lld\n", static_cast<long long>(s.rehearsed_frames()));
   std::printf("  loops           %10lld   landmarks   %6lld\n", static_cast<long long>(s.loops()),
               static_cast<long long>(s.landmarks()));
   std::printf("  objects         %10lld   index objects %4lld\n", static_cast<long long>(s.objects()),
