@@ -20,7 +20,7 @@ def frames(folder):
         if not line.strip() or line.startswith("#"):
             continue
         index, path, robot, t = line.split()[:4]
-        rows.append((int(index), os.path.normpath(os.path.join(folder, path)), robot, float(t)))
+        rows.append((int(index), os.path.abspath(os.path.join(folder, path)), robot, float(t)))
     return rows
 
 
