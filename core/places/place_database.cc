@@ -391,6 +391,7 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
     }
   }
   Compared compared;
+  if (ranked.empty()) return compared;  // a new place: no cells to build
   const FrameMatcher matcher_c(frame, options_.frame_matching, options_.frame_cells);  // c's descriptors prepared once for every candidate
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
