@@ -2,7 +2,9 @@
 // and place database with their default options: castle-P30's loop is
 // closed (the last frames back to the first ones) with no false loop and
 // nearly every loop frame found, and fountain-P11 (one arc, no revisit) and
-// tour (three sites in turn) report no false loop.
+// tour (three sites in turn) report no false loop, also with every photo
+// sent twice (rehearsal).
+#include <cstdio>
 #include <map>
 #include <vector>
 
@@ -20,10 +22,13 @@ namespace {
 struct SequenceRun {
   std::vector<SequenceFrame> frames;
   GroundTruth truth;
-  std::vector<Detection> detections;
+  std::vector<Detection> detections;  // a copy's loops count as its frame's
+  PlaceDatabaseStats stats;
 };
 
-SequenceRun RunSequence(const std::string& name) {
+// Each frame decided `copies` times, 1 s apart, as a robot standing still
+// at each place would send it (the copies are rehearsed: RehearsalOptions).
+SequenceRun RunSequence(const std::string& name, int copies = 1) {
   SequenceRun run;
   const std::string dir = *testing::DataRoot() + "/strecha-768/" + name;
   Result<std::vector<SequenceFrame>> frames = ReadSequence(dir + "/sequence.txt");
@@ -40,15 +45,18 @@ SequenceRun RunSequence(const std::string& name) {
     Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(frame.path));
     EXPECT_TRUE(scene.ok()) << frame.path;
     if (!scene.ok()) continue;
-    Result<Decision> decision = db.Decide(*scene, frame.robot, frame.time);
-    EXPECT_TRUE(decision.ok());
-    if (!decision.ok()) continue;
-    db.Apply(*decision);
-    frame_of_scene[decision->scene.id.value] = frame.index;
-    for (const Loop& loop : decision->loops) {
-      run.detections.push_back(Detection{frame.index, frame_of_scene.at(loop.scene.value), loop.score});
+    for (int copy = 0; copy < copies; ++copy) {
+      Result<Decision> decision = db.Decide(*scene, frame.robot, frame.time + copy);
+      EXPECT_TRUE(decision.ok());
+      if (!decision.ok()) continue;
+      db.Apply(*decision);
+      if (!decision->rehearsal) frame_of_scene[decision->scene.id.value] = frame.index;
+      for (const Loop& loop : decision->loops) {
+        run.detections.push_back(Detection{frame.index, frame_of_scene.at(loop.scene.value), loop.score});
+      }
     }
   }
+  run.stats = db.stats();
   return run;
 }
 
@@ -89,6 +97,21 @@ TEST(LoopClosing, FountainHasNoFalseLoop) {
 TEST(LoopClosing, TourHasNoFalseLoop) {
   PLACEREC_REQUIRE_DATA();
   ExpectNoFalseLoop(RunSequence("tour"));
+}
+
+// Rehearsal on a real revisit: tour with every photo sent twice (a robot
+// standing still at each place) stores each place once, and its loops are
+// still reported, with no false one.
+TEST(LoopClosing, TourStandingStillStoresEachPlaceOnceAndStillReportsItsLoops) {
+  PLACEREC_REQUIRE_DATA();
+  const SequenceRun run = RunSequence("tour", 2);
+  EXPECT_EQ(run.stats.scenes, run.frames.size());
+  EXPECT_EQ(run.stats.rehearsals, run.frames.size());
+  ExpectNoFalseLoop(run);
+  const LoopEvaluator evaluator(run.frames, run.truth, PlaceDatabaseOptions{}.min_time_gap_s);
+  const LoopMetrics metrics = evaluator.Evaluate(run.detections);
+  std::printf("tour standing still: %d of %d loop frames found\n", metrics.loop_frames_detected, metrics.loop_frames);
+  EXPECT_GE(metrics.recall, 0.8) << metrics.loop_frames_detected << " of " << metrics.loop_frames;
 }
 
 }  // namespace
