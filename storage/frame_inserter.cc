@@ -7,16 +7,6 @@
 #include "storage/schema.h"
 
 namespace placerec::storage {
-namespace {
-
-int DescriptorCount(const StoredScene& scene) {
-  int n = 0;
-  for (const StoredObject& o : scene.objects) n += o.descriptors.rows;
-  return n;
-}
-
-}  // namespace
-
 struct FrameInserter::Statements {
   Statement find_robot;
   Statement insert_robot;
@@ -96,7 +86,7 @@ Status FrameInserter::InsertScene(const FrameRecord& frame, std::int64_t robot_r
       .Bind(6, scene.image_size.height)
       .Bind(7, scene.sift_total)
       .Bind(8, static_cast<int>(scene.objects.size()))
-      .Bind(9, DescriptorCount(scene));
+      .Bind(9, StoredDescriptorCount(scene));
   if (Status s = insert.Run(); !s.ok()) {
     if (s.code() == StatusCode::kAlreadyExists) {
       return Status(StatusCode::kAlreadyExists, "scene " + std::to_string(scene.id.value) + " is already stored");

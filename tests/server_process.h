@@ -31,6 +31,9 @@ std::filesystem::path ServerBinary();
 // or "VmHWM" (its peak resident); 0 when unreadable.
 std::size_t ProcessMemoryKb(pid_t pid, const std::string& field);
 
+// A TCP port on 127.0.0.1 where nothing listens (bound, then released).
+int UnusedPort();
+
 class ServerProcess {
  public:
   ServerProcess() = default;

@@ -11,6 +11,9 @@ add_library(placerec_places
   descriptor_codes.cc
   landmark_index.cc
   place_database.cc
+  place_database_index.cc
+  place_database_compare.cc
+  place_database_rehearsal.cc
   sift_database.cc
   sift_ransac_detector.cc
 )

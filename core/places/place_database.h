@@ -241,6 +241,9 @@ struct PlaceDatabaseStats {
 // descriptors as bytes. The id is left to the caller.
 StoredScene ToStoredScene(const SceneDescription& scene, const RobotId& robot, double capture_time);
 
+// The descriptors a stored scene keeps: the rows of all its objects.
+int StoredDescriptorCount(const StoredScene& scene);
+
 class PlaceDatabase {
  public:
   explicit PlaceDatabase(const PlaceDatabaseOptions& options);  // options must be valid
@@ -323,6 +326,7 @@ class PlaceDatabase {
   void Rehearse(const Decision& decision);
   void RememberBestLoop(const Decision& decision, RobotState& robot) const;
   void ConsiderRehearsal(Decision& decision, const StoredScene& earlier, int correspondences) const;
+  static void DropWhatARehearsalDoesNotKeep(Decision& decision);
   const StoredObject* FindObject(const ObjectKey& key) const;
   bool IsIndexObject(const ObjectKey& key) const;
   void SelectIndexObjects(Decision& decision, std::vector<std::vector<ObjectKey>>& partners) const;

@@ -18,38 +18,30 @@ allows, then its bytes), a careless or hostile slow sender.
 import argparse
 import json
 import selectors
-import socket
 import sys
 import time
 
-import h2.config
-import h2.connection
 import h2.events
 import h2.exceptions
+
+import h2_client
 
 
 def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("address", help="HOST:PORT of the server (loopback)")
+    h2_client.add_connection_arguments(parser)
     parser.add_argument("--connections", type=int, default=1000)
     parser.add_argument("--streams", type=int, default=0, help="calls opened on each connection")
     parser.add_argument("--seconds", type=float, default=20.0, help="how long they are held")
     parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/StreamFrames")
     parser.add_argument("--trickle", type=float, default=0.0, help="seconds between the bytes each stream sends")
-    parser.add_argument("--source", default="", help="local address to connect from (e.g. 127.0.0.2: another client)")
     args = parser.parse_args()
-    host, _, port = args.address.rpartition(":")
-    if host not in ("127.0.0.1", "localhost", "::1"):
-        parser.error("loopback addresses only")
-    return args, host, int(port)
+    return (args, *h2_client.loopback_address(parser, args))
 
 
 def open_connection(host, port, args):
-    sock = socket.create_connection((host, port), timeout=5, source_address=(args.source, 0) if args.source else None)
-    conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
-    conn.initiate_connection()
-    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
-               ("content-type", "application/grpc"), ("te", "trailers")]
+    sock, conn = h2_client.connect(host, port, args.source)
+    headers = h2_client.grpc_headers(args.path, host, port)
     opened = 0
     for _ in range(args.streams):
         try:

@@ -14,31 +14,26 @@ the last connection ended. Loopback use only; Debian's python3-h2.
 """
 import argparse
 import json
-import socket
 import sys
 import time
 
-import h2.config
-import h2.connection
 import h2.errors
 import h2.events
 import h2.exceptions
 
+import h2_client
+
 
 def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("address", help="HOST:PORT of the server (loopback)")
+    h2_client.add_connection_arguments(parser)
     parser.add_argument("--streams", type=int, default=20000, help="streams to open and reset (at most)")
     parser.add_argument("--seconds", type=float, default=10.0, help="stop after this long")
     parser.add_argument("--path", default="/placerec.v1.PlaceRecognition/GetStats", help="the gRPC method")
     parser.add_argument("--reconnect", action="store_true",
                         help="when the peer closes the connection, open another and go on (a proxy's per-connection bound)")
-    parser.add_argument("--source", default="", help="local address to connect from (e.g. 127.0.0.2: another client)")
     args = parser.parse_args()
-    host, _, port = args.address.rpartition(":")
-    if host not in ("127.0.0.1", "localhost", "::1"):
-        parser.error("loopback addresses only")
-    return args, host, int(port)
+    return (args, *h2_client.loopback_address(parser, args))
 
 
 def drain(sock, conn):
@@ -57,10 +52,7 @@ def drain(sock, conn):
 
 
 def connect(args, host, port):
-    source = (args.source, 0) if args.source else None
-    sock = socket.create_connection((host, port), timeout=5, source_address=source)
-    conn = h2.connection.H2Connection(config=h2.config.H2Configuration(client_side=True, header_encoding="utf-8"))
-    conn.initiate_connection()
+    sock, conn = h2_client.connect(host, port, args.source)
     sock.sendall(conn.data_to_send())
     sock.setblocking(False)
     return sock, conn
@@ -91,8 +83,7 @@ def reset_streams(sock, conn, headers, budget, deadline):
 
 def main():
     args, host, port = parse_args()
-    headers = [(":method", "POST"), (":scheme", "http"), (":path", args.path), (":authority", f"{host}:{port}"),
-               ("content-type", "application/grpc"), ("te", "trailers")]
+    headers = h2_client.grpc_headers(args.path, host, port)
     start = time.monotonic()
     deadline = start + args.seconds
     sent = 0

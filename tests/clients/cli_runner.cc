@@ -140,19 +140,6 @@ int CliProcess::Interrupt(std::chrono::seconds timeout) {
   return code;
 }
 
-int UnusedPort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address = {};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  address.sin_port = 0;
-  socklen_t length = sizeof address;
-  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
-  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
-  close(fd);
-  return ntohs(address.sin_port);
-}
-
 ScratchDir::ScratchDir() : path_(FreshDir("placerec-clients-")) {}
 
 ScratchDir::~ScratchDir() {

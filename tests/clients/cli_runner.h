@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/server_process.h"  // UnusedPort
+
 namespace placerec::testing {
 
 // A binary beside the test binary.
@@ -55,8 +57,6 @@ class CliProcess {
   std::filesystem::path dir_;
 };
 
-// A TCP port on 127.0.0.1 where nothing listens (bound, then released).
-int UnusedPort();
 
 // A fresh temporary folder, removed with the object.
 class ScratchDir {

@@ -9,10 +9,6 @@
 // tests/abuse/measure.sh, by hand.
 #include <gtest/gtest.h>
 
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -68,22 +64,6 @@ TEST(ConnectionAbuse, RapidResetLeavesTheServerAnsweringAndItsMemoryComesBack) {
 
 constexpr char kNginx[] = "/usr/sbin/nginx";
 
-// A loopback port nobody listens on now.
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t size = sizeof a;
-  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), size) != 0 ||
-      getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size) != 0) {
-    if (fd >= 0) close(fd);
-    return 0;
-  }
-  close(fd);
-  return ntohs(a.sin_port);
-}
-
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
   for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
     text.replace(at, from.size(), to);
@@ -97,7 +77,7 @@ std::string Replace(std::string text, const std::string& from, const std::string
 class NginxFront {
  public:
   NginxFront(const std::filesystem::path& prefix, const std::string& upstream, const std::string& web)
-      : prefix_(prefix), port_(FreePort()) {
+      : prefix_(prefix), port_(UnusedPort()) {
     std::filesystem::create_directories(prefix_);
     std::filesystem::permissions(prefix_, std::filesystem::perms::all);  // its workers may run as nobody
     std::ifstream in(PLACEREC_SOURCE_DIR "/docker/nginx/front.conf.template");
