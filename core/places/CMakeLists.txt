@@ -14,6 +14,7 @@ add_library(placerec_places
   place_database_index.cc
   place_database_compare.cc
   place_database_rehearsal.cc
+  place_database_retention.cc
   sift_database.cc
   sift_ransac_detector.cc
 )

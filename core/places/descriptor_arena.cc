@@ -2,6 +2,7 @@
 
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <new>
 #include <utility>
@@ -43,6 +44,12 @@ DescriptorArena::Chunk::~Chunk() {
 DescriptorArena::Chunk::Chunk(Chunk&& other) noexcept
     : data_(std::exchange(other.data_, nullptr)), size_(std::exchange(other.size_, 0)) {}
 
+DescriptorArena::Chunk& DescriptorArena::Chunk::operator=(Chunk&& other) noexcept {
+  std::swap(data_, other.data_);  // other unmaps what this held
+  std::swap(size_, other.size_);
+  return *this;
+}
+
 DescriptorArena::DescriptorArena(const DescriptorArenaOptions& options) : options_(options) {}
 
 DescriptorArena::~DescriptorArena() = default;
@@ -53,12 +60,13 @@ unsigned char* DescriptorArena::Allocate(std::size_t bytes) {
   if (padded > options_.chunk_bytes) {
     // Apart from the chunk being filled, whose rest is still used.
     const Chunk& chunk = oversized_.emplace_back(padded, options_.huge_pages);
-    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
+    chunk_ends_.emplace(chunk.data() + chunk.size(), Range{chunk.data(), false});
     return chunk.data();
   }
+  if (unsigned char* reused = TakeFree(padded)) return reused;
   if (chunks_.empty() || used_in_last_ + padded > chunks_.back().size()) {
     const Chunk& chunk = chunks_.emplace_back(options_.chunk_bytes, options_.huge_pages);
-    chunk_ends_.emplace(chunk.data() + chunk.size(), chunk.data());
+    chunk_ends_.emplace(chunk.data() + chunk.size(), Range{chunk.data(), false});
     used_in_last_ = 0;
   }
   unsigned char* at = chunks_.back().data() + used_in_last_;
@@ -79,18 +87,93 @@ cv::Mat DescriptorArena::Copy(const cv::Mat& source) {
   return copy;
 }
 
+// Best fit: the smallest released block that holds `padded` bytes; its
+// rest stays released.
+unsigned char* DescriptorArena::TakeFree(std::size_t padded) {
+  const auto fit = free_by_size_.lower_bound(padded);
+  if (fit == free_by_size_.end()) return nullptr;
+  const std::size_t bytes = fit->first;
+  unsigned char* at = fit->second;
+  EraseFree(at, bytes);
+  if (bytes > padded) AddFree(at + padded, bytes - padded);
+  return at;
+}
+
+void DescriptorArena::EraseFree(unsigned char* at, std::size_t bytes) {
+  free_by_address_.erase(at);
+  const auto [first, last] = free_by_size_.equal_range(bytes);
+  for (auto it = first; it != last; ++it) {
+    if (it->second == at) {
+      free_by_size_.erase(it);
+      break;
+    }
+  }
+  free_bytes_ -= bytes;
+}
+
+// Neighbouring released blocks merge, within one chunk only (two chunks
+// may be neighbours in the address space, but a block never spans both).
+void DescriptorArena::AddFree(unsigned char* at, std::size_t bytes) {
+  const unsigned char* chunk_end = nullptr;
+  const Range* range = RangeOf(at, &chunk_end);
+  if (const auto next = free_by_address_.find(at + bytes);
+      next != free_by_address_.end() && at + bytes < chunk_end) {
+    const std::size_t next_bytes = next->second;
+    EraseFree(next->first, next_bytes);
+    bytes += next_bytes;
+  }
+  if (auto before = free_by_address_.lower_bound(at); before != free_by_address_.begin()) {
+    --before;
+    if (before->first + before->second == at && before->first >= range->start) {
+      unsigned char* start = before->first;
+      const std::size_t before_bytes = before->second;
+      EraseFree(start, before_bytes);
+      at = start;
+      bytes += before_bytes;
+    }
+  }
+  free_by_address_.emplace(at, bytes);
+  free_by_size_.emplace(bytes, at);
+  free_bytes_ += bytes;
+}
+
+const DescriptorArena::Range* DescriptorArena::RangeOf(const unsigned char* p, const unsigned char** end) const {
+  const auto after = chunk_ends_.upper_bound(p);  // the first range ending beyond p
+  if (after == chunk_ends_.end() || p < after->second.start) return nullptr;
+  if (end != nullptr) *end = after->first;
+  return &after->second;
+}
+
+bool DescriptorArena::Release(const cv::Mat& copy) {
+  if (copy.empty()) return false;
+  std::lock_guard lock(mutex_);
+  const unsigned char* end = nullptr;
+  const Range* range = RangeOf(copy.data, &end);
+  if (range == nullptr || range->adopted) return false;
+  const std::size_t padded = RoundUp(copy.total() * copy.elemSize(), kAlignment);
+  used_bytes_ -= padded;
+  const auto oversized = std::find_if(oversized_.begin(), oversized_.end(),
+                                      [&](const Chunk& chunk) { return chunk.data() == copy.data; });
+  if (oversized != oversized_.end()) {
+    chunk_ends_.erase(end);
+    oversized_.erase(oversized);
+    return true;
+  }
+  AddFree(copy.data, padded);
+  return true;
+}
+
 void DescriptorArena::Adopt(ExternalDescriptorMemory memory) {
   if (memory.data == nullptr || memory.bytes == 0) return;
   std::lock_guard lock(mutex_);
-  chunk_ends_.emplace(memory.data + memory.bytes, memory.data);
+  chunk_ends_.emplace(memory.data + memory.bytes, Range{memory.data, true});
   adopted_.push_back(std::move(memory.owner));
 }
 
 bool DescriptorArena::Holds(const cv::Mat& m) const {
   if (m.empty()) return false;
   std::lock_guard lock(mutex_);
-  auto after = chunk_ends_.upper_bound(m.data);  // the first chunk ending beyond the data
-  return after != chunk_ends_.end() && m.data >= after->second;
+  return RangeOf(m.data, nullptr) != nullptr;
 }
 
 std::size_t DescriptorArena::mapped_bytes() const {
@@ -104,6 +187,11 @@ std::size_t DescriptorArena::mapped_bytes() const {
 std::size_t DescriptorArena::used_bytes() const {
   std::lock_guard lock(mutex_);
   return used_bytes_;
+}
+
+std::size_t DescriptorArena::free_bytes() const {
+  std::lock_guard lock(mutex_);
+  return free_bytes_;
 }
 
 }  // namespace placerec

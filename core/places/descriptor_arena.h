@@ -11,9 +11,12 @@
 // machine cost 10-30 us each (this one: 337 MB/s of fresh memory, against
 // 3.5-10 GB/s with 2 MB pages; README "Storage", "Figures"). So descriptors
 // are copied into large chunks that ask for transparent huge pages, one
-// fault per 2 MB. The database forgets nothing yet, so chunks are released
-// only with the arena. Thread-safe: a rebuild fills it from its reading
-// thread while the restoring thread uses it.
+// fault per 2 MB. A scene the database forgets (retention, an operator's
+// forget) gives its blocks back (Release): they are reused, best fit, by
+// later copies, so a database held at a bounded size keeps a bounded arena.
+// Chunks themselves are unmapped only with the arena (an oversized copy's
+// chunk when it is released). Thread-safe: a rebuild fills it from its
+// reading thread while the restoring thread uses it.
 #pragma once
 
 #include <cstddef>
@@ -60,8 +63,14 @@ class DescriptorArena {
   // Whether the matrix's data lies in this arena: a Copy's result or adopted memory.
   bool Holds(const cv::Mat& m) const;
 
+  // Gives a Copy's block back for reuse; the matrix (and every header
+  // sharing its data) must not be read afterwards. Adopted memory and
+  // matrices the arena does not hold are left alone (false).
+  bool Release(const cv::Mat& copy);
+
   std::size_t mapped_bytes() const;  // address space of all chunks
-  std::size_t used_bytes() const;    // bytes handed out, with alignment padding
+  std::size_t used_bytes() const;    // bytes handed out and not released, with alignment padding
+  std::size_t free_bytes() const;    // released bytes waiting for reuse
 
  private:
   // One anonymous mapping, aligned to 2 MB so that huge pages can back all of it.
@@ -70,7 +79,7 @@ class DescriptorArena {
     Chunk(std::size_t bytes, bool huge_pages);
     ~Chunk();
     Chunk(Chunk&& other) noexcept;
-    Chunk& operator=(Chunk&&) = delete;
+    Chunk& operator=(Chunk&& other) noexcept;
     Chunk(const Chunk&) = delete;
     Chunk& operator=(const Chunk&) = delete;
     unsigned char* data() const { return data_; }
@@ -81,14 +90,26 @@ class DescriptorArena {
     std::size_t size_ = 0;
   };
 
+  struct Range {
+    const unsigned char* start = nullptr;
+    bool adopted = false;  // mapped by someone else: never released
+  };
+
   unsigned char* Allocate(std::size_t bytes);  // mutex_ held
+  unsigned char* TakeFree(std::size_t padded);  // a released block of at least `padded` bytes, or null; mutex_ held
+  void AddFree(unsigned char* at, std::size_t bytes);  // merged with free neighbours of its chunk; mutex_ held
+  void EraseFree(unsigned char* at, std::size_t bytes);  // mutex_ held
+  const Range* RangeOf(const unsigned char* p, const unsigned char** end) const;  // mutex_ held
 
   const DescriptorArenaOptions options_;
   mutable std::mutex mutex_;
   std::vector<Chunk> chunks_;     // of chunk_bytes; the last one is being filled; guarded by mutex_
   std::vector<Chunk> oversized_;  // one per copy larger than chunk_bytes; guarded by mutex_
   std::vector<std::shared_ptr<const void>> adopted_;  // owners of adopted memory; guarded by mutex_
-  std::map<const unsigned char*, const unsigned char*> chunk_ends_;  // end -> start of every chunk and adopted range; guarded by mutex_
+  std::map<const unsigned char*, Range> chunk_ends_;  // end -> start of every chunk and adopted range; guarded by mutex_
+  std::map<unsigned char*, std::size_t> free_by_address_;    // released blocks; guarded by mutex_
+  std::multimap<std::size_t, unsigned char*> free_by_size_;  // the same blocks, by size; guarded by mutex_
+  std::size_t free_bytes_ = 0;    // guarded by mutex_
   std::size_t used_in_last_ = 0;  // guarded by mutex_
   std::size_t used_bytes_ = 0;    // guarded by mutex_
 };

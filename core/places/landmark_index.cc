@@ -45,25 +45,113 @@ LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const 
   return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
 }
 
-void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, SceneId scene) {
-  if (slot_of_.count(id) != 0) return;
-  const std::uint32_t slot = static_cast<std::uint32_t>(landmarks_.size());
-  Landmark& landmark = landmarks_.emplace_back();
-  landmark.id = id;
-  // The descriptor matrix shares its bytes with the stored scene; the
-  // keypoints are left out: matching a landmark reads descriptors only.
+std::uint32_t LandmarkIndex::NewSlot() {
+  if (!free_slots_.empty()) {
+    const std::uint32_t slot = free_slots_.back();
+    free_slots_.pop_back();
+    return slot;
+  }
+  landmarks_.emplace_back();
+  return static_cast<std::uint32_t>(landmarks_.size() - 1);
+}
+
+// The descriptor matrix shares its bytes with the stored scene; the
+// keypoints are left out: matching a landmark reads descriptors only.
+void LandmarkIndex::File(std::uint32_t slot, const ObjectKey& representative, const StoredObject& object) {
+  Landmark& landmark = landmarks_[slot];
+  landmark.representative = representative;
+  landmark.object = StoredObject{};
   landmark.object.descriptors = object.descriptors;
-  landmark.scenes = {scene};
-  slot_of_.emplace(id, slot);
   tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});
 }
 
-void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
+void LandmarkIndex::Unfile(std::uint32_t slot) {
+  Landmark& landmark = landmarks_[slot];
+  tree_.Remove(landmark.object.sift_count(), TreeEntry{slot, {}});
+  landmark.object = StoredObject{};
+}
+
+void LandmarkIndex::AddSorted(Landmark& landmark, const ObjectKey& member) {
+  const auto at = std::lower_bound(landmark.members.begin(), landmark.members.end(), member);
+  if (at != landmark.members.end() && *at == member) return;
+  landmark.members.insert(at, member);
+  const auto pos = std::lower_bound(landmark.scenes.begin(), landmark.scenes.end(), member.scene);
+  if (pos == landmark.scenes.end() || *pos != member.scene) landmark.scenes.insert(pos, member.scene);
+}
+
+void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object) {
+  if (const auto it = slot_of_.find(id); it != slot_of_.end()) {
+    Landmark& landmark = landmarks_[it->second];
+    AddSorted(landmark, id);
+    if (landmark.representative != id) {  // filed anew after its founder was forgotten: the founder is back
+      Unfile(it->second);
+      File(it->second, id, object);
+    }
+    return;
+  }
+  const std::uint32_t slot = NewSlot();
+  Landmark& landmark = landmarks_[slot];
+  landmark.id = id;
+  landmark.members = {id};
+  landmark.scenes = {id.scene};
+  slot_of_.emplace(id, slot);
+  File(slot, id, object);
+}
+
+void LandmarkIndex::AddMember(const LandmarkId& id, const ObjectKey& member, const StoredObject& object) {
+  const auto it = slot_of_.find(id);
+  if (it == slot_of_.end()) {
+    const std::uint32_t slot = NewSlot();
+    Landmark& landmark = landmarks_[slot];
+    landmark.id = id;
+    landmark.members = {member};
+    landmark.scenes = {member.scene};
+    slot_of_.emplace(id, slot);
+    File(slot, member, object);
+    return;
+  }
+  Landmark& landmark = landmarks_[it->second];
+  AddSorted(landmark, member);
+  if (landmark.representative != id && member < landmark.representative) {
+    Unfile(it->second);
+    File(it->second, member, object);
+  }
+}
+
+void LandmarkIndex::RemoveMember(const LandmarkId& id, const ObjectKey& member, const ObjectLookup& object_of) {
   const auto it = slot_of_.find(id);
   if (it == slot_of_.end()) return;
-  std::vector<SceneId>& scenes = landmarks_[it->second].scenes;
-  const auto pos = std::lower_bound(scenes.begin(), scenes.end(), scene);
-  if (pos == scenes.end() || *pos != scene) scenes.insert(pos, scene);
+  const std::uint32_t slot = it->second;
+  Landmark& landmark = landmarks_[slot];
+  const auto at = std::lower_bound(landmark.members.begin(), landmark.members.end(), member);
+  if (at == landmark.members.end() || *at != member) return;
+  landmark.members.erase(at);
+  const bool scene_kept = std::any_of(landmark.members.begin(), landmark.members.end(),
+                                      [&](const ObjectKey& k) { return k.scene == member.scene; });
+  if (!scene_kept) std::erase(landmark.scenes, member.scene);
+  if (landmark.members.empty()) {
+    Unfile(slot);
+    landmark = Landmark{};
+    slot_of_.erase(it);
+    free_slots_.push_back(slot);
+    return;
+  }
+  if (landmark.representative != member) return;
+  const ObjectKey next = landmark.members.front();
+  const StoredObject* object = object_of(next);
+  Unfile(slot);
+  File(slot, next, object != nullptr ? *object : StoredObject{});
+}
+
+const StoredObject* LandmarkIndex::Representative(const LandmarkId& id) const {
+  const auto it = slot_of_.find(id);
+  return it == slot_of_.end() ? nullptr : &landmarks_[it->second].object;
+}
+
+const std::vector<ObjectKey>& LandmarkIndex::MembersOf(const LandmarkId& id) const {
+  static const std::vector<ObjectKey> kNone;
+  const auto it = slot_of_.find(id);
+  return it == slot_of_.end() ? kNone : landmarks_[it->second].members;
 }
 
 // The landmarks of the window [lo, hi] worth verifying: most equal sketch
@@ -87,7 +175,10 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
   if (counted) window_objects_ += in_window;
   if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
     std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
-                      [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+                      [&](const auto& a, const auto& b) {
+                        return a.first > b.first ||
+                               (a.first == b.first && landmarks_[a.second].id < landmarks_[b.second].id);
+                      });
     scored.resize(static_cast<std::size_t>(options_.max_verified));
   }
   std::vector<std::uint32_t> slots;
@@ -144,7 +235,7 @@ std::size_t LandmarkIndex::memory_bytes() const {
   std::size_t bytes = landmarks_.capacity() * sizeof(Landmark);
   for (const Landmark& l : landmarks_) {
     // The descriptors are shared with the stored scene and counted there.
-    bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
+    bytes += l.members.capacity() * sizeof(ObjectKey) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
          tree_.size() * sizeof(TreeEntry) * 2;

@@ -3,12 +3,19 @@
 // with every object of the SIFT-count window.
 //
 //   LandmarkIndex index(options);
-//   index.Insert(id, object, scene);                         // a new landmark
+//   index.Insert(id, object);                                // a new landmark, founded by object `id`
 //   std::optional<LandmarkMatch> m = index.FindBest(query, matching);
-//   index.AddScene(m->id, scene);                            // "s = s u c"
+//   index.AddMember(m->id, key, object_of_key);              // "s = s u c"
+//   index.RemoveMember(m->id, key, object_of);               // a forgotten scene's object
 //
-// Each landmark keeps the descriptors of the object that founded it and the
-// scenes it was seen in. The range tree is keyed by the SIFT count: "for a
+// Each landmark keeps the descriptors of the object that founded it, its
+// members (the index objects assigned to it) and the scenes they lie in.
+// When the founder's scene is forgotten (retention, an operator's forget)
+// the landmark lives on, represented by its smallest remaining member (by
+// ObjectKey), and goes with its last member. The rule depends on the
+// members only, not on the order events came in, so a rebuild that replays
+// the stored assignments gives the same representatives. The range tree is
+// keyed by the SIFT count: "for a
 // query object containing 30 SIFT features, most likely the matching object
 // will be among those objects that contain 20~40 SIFT features".
 //
@@ -21,12 +28,15 @@
 // index); unrelated objects share almost none. Comparing two sketches costs
 // a few nanoseconds against ~20 microseconds for matching descriptors, and
 // only the landmarks with the most equal entries are then verified with the
-// ratio test. Thread-compatible: the caller serialises writers.
+// ratio test. Ties in the shortlist go to the smaller landmark id, so the
+// answers do not depend on the order landmarks were filed in.
+// Thread-compatible: the caller serialises writers.
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -73,11 +83,29 @@ class LandmarkIndex {
  public:
   explicit LandmarkIndex(const LandmarkIndexOptions& options);
 
-  // Files a new landmark founded by `object` (its descriptor matrix is shared, not copied),
-  // first seen in `scene`. An id already present is ignored.
-  void Insert(const LandmarkId& id, const StoredObject& object, SceneId scene);
-  // Records that the landmark was seen in `scene` too (kept sorted, no duplicates).
-  void AddScene(const LandmarkId& id, SceneId scene);
+  // Files a new landmark founded by `object`, the object named `id` (its
+  // descriptor matrix is shared, not copied). For an id already present the
+  // founder joins it and represents it from now on.
+  void Insert(const LandmarkId& id, const StoredObject& object);
+
+  // Records that index object `member` (whose stored form is `object`)
+  // belongs to the landmark: its scene is one the landmark was seen in ("s =
+  // s u c"). A landmark not present (its founder and members were
+  // forgotten) is filed anew, represented by `member`; one whose founder is
+  // gone is represented by `member` when that is its smallest member now.
+  void AddMember(const LandmarkId& id, const ObjectKey& member, const StoredObject& object);
+
+  // Forgets a member. The landmark goes with its last member; when the
+  // member represented it, the smallest remaining member does, its
+  // descriptors given by object_of (which must know every remaining member).
+  using ObjectLookup = std::function<const StoredObject*(const ObjectKey&)>;
+  void RemoveMember(const LandmarkId& id, const ObjectKey& member, const ObjectLookup& object_of);
+
+  // The object whose descriptors stand for the landmark (its founder while
+  // that is stored), or null for an unknown id.
+  const StoredObject* Representative(const LandmarkId& id) const;
+  // The index objects of the landmark, ascending; empty for an unknown id.
+  const std::vector<ObjectKey>& MembersOf(const LandmarkId& id) const;
 
   // The landmark in the count window of `query` with the most ratio-test
   // correspondences, if any passes `matching`'s thresholds.
@@ -95,7 +123,7 @@ class LandmarkIndex {
   // The scenes a landmark was seen in, ascending; empty for an unknown id.
   const std::vector<SceneId>& ScenesOf(const LandmarkId& id) const;
 
-  std::size_t size() const { return landmarks_.size(); }
+  std::size_t size() const { return slot_of_.size(); }
   std::size_t memory_bytes() const;
 
   // Totals over all FindBest calls so far, for measuring the filter.
@@ -111,8 +139,10 @@ class LandmarkIndex {
 
   struct Landmark {
     LandmarkId id;
-    StoredObject object;          // the founding object's descriptors only (shared, not copied)
-    std::vector<SceneId> scenes;  // ascending
+    ObjectKey representative;     // whose descriptors `object` holds: id while the founder is stored
+    StoredObject object;          // the representative's descriptors only (shared, not copied)
+    std::vector<ObjectKey> members;  // ascending
+    std::vector<SceneId> scenes;  // ascending: the members' scenes
   };
   // What a range-tree leaf holds per landmark: the sketch sits in the leaf
   // itself so that scanning a window reads memory in order instead of
@@ -124,6 +154,10 @@ class LandmarkIndex {
   };
 
   Sketch SketchOf(const cv::Mat& descriptors) const;
+  std::uint32_t NewSlot();
+  void File(std::uint32_t slot, const ObjectKey& representative, const StoredObject& object);  // into the tree
+  void Unfile(std::uint32_t slot);                                                          // out of the tree
+  static void AddSorted(Landmark& landmark, const ObjectKey& member);
   // `counted`: add to the probe counts (searches do, explanations do not).
   std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi, bool counted) const;
 
@@ -132,6 +166,7 @@ class LandmarkIndex {
   MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
   std::vector<Landmark> landmarks_;  // by slot
+  std::vector<std::uint32_t> free_slots_;  // slots of removed landmarks, reused by Insert
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
   mutable std::atomic<long> window_objects_{0};

@@ -173,21 +173,32 @@ void PlaceDatabase::Insert(const Decision& decision, StoredScene scene) {
   entry.scene = std::move(scene);
   const StoredScene& c = entry.scene;
   entry.index_object = decision.index_object;
+  entry.last_matched = std::max(c.capture_time, c.last_seen);  // a restored scene's rehearsals count
+  entry.bytes = SceneBytes(c);
+  scene_bytes_ += entry.bytes;
+  by_last_matched_.emplace(entry.last_matched, c.id);
   for (const ObjectKey& key : decision.promoted) {
     const auto it = scenes_.find(key.scene);
     if (it != scenes_.end()) it->second.index_object[static_cast<std::size_t>(key.index)] = true;
   }
-  // Founders first, so that joining a landmark founded in this same decision works.
+  // Founders first, so that joining a landmark founded in this same
+  // decision works. An object whose scene was removed after the decision
+  // was taken is skipped (Remove), as storage skips it.
   for (const auto& [object, landmark] : decision.landmark_of) {
     if (object != landmark) continue;
-    if (const StoredObject* o = FindObject(object)) landmarks_.Insert(landmark, *o, object.scene);
+    const StoredObject* o = FindObject(object);
+    if (o == nullptr) continue;
+    landmarks_.Insert(landmark, *o);
     landmark_of_[object] = landmark;
   }
   for (const auto& [object, landmark] : decision.landmark_of) {
     if (object == landmark) continue;
-    landmarks_.AddScene(landmark, object.scene);
+    const StoredObject* o = FindObject(object);
+    if (o == nullptr) continue;
+    landmarks_.AddMember(landmark, object, *o);
     landmark_of_[object] = landmark;
   }
+  NoteLoops(decision, c.id);
   RobotState& robot = robots_[c.robot.value];
   robot.by_capture_time.emplace(c.capture_time, c.id);
   RememberBestLoop(decision, robot);
@@ -255,15 +266,13 @@ PlaceDatabaseStats PlaceDatabase::stats() const {
   s.robots = robots_.size();
   s.landmarks = landmarks_.size();
   s.rehearsals = rehearsals_;
+  s.removed_scenes = removed_scenes_;
   for (const auto& [id, entry] : scenes_) {
     s.objects += entry.scene.objects.size();
-    for (const StoredObject& o : entry.scene.objects) {
-      s.descriptors += static_cast<std::size_t>(o.descriptors.rows);
-      s.memory_bytes += o.descriptors.total() + o.keypoints.size() * sizeof(cv::Point2f) + sizeof(StoredObject);
-    }
-    s.memory_bytes += sizeof(SceneEntry) + 64;
+    for (const StoredObject& o : entry.scene.objects) s.descriptors += static_cast<std::size_t>(o.descriptors.rows);
   }
-  s.memory_bytes += landmarks_.memory_bytes() + landmark_of_.size() * 48;
+  lock.unlock();
+  s.memory_bytes = memory_bytes();
   return s;
 }
 

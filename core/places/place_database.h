@@ -26,6 +26,7 @@
 #include <optional>
 #include <set>
 #include <shared_mutex>
+#include <span>
 #include <unordered_map>
 #include <vector>
 
@@ -118,6 +119,29 @@ struct RehearsalOptions {
   double min_overlap = 0.5;
 };
 
+// Retention (beyond the paper): a bound on what the database holds, for a
+// service that runs for months. When a limit is passed, SelectEvictions
+// names the scenes to forget: among the `pool` scenes matched least
+// recently (a scene is matched when it is stored, rehearsed into, or one
+// end of a loop), the one of lowest weight, then the next, until the
+// database is back within its limits. Never evicted: a robot's newest
+// recent_frames scenes (step 3 re-observes them, rehearsal strengthens
+// them) and a scene of a loop found within loop_protection_s. Times are
+// capture times: the age of a match is measured against the newest frame
+// the database has seen, so the choice depends on the frames alone (a
+// rebuild chooses alike).
+struct RetentionOptions {
+  std::size_t max_scenes = 0;       // stored scenes at most; 0: no limit
+  std::size_t max_index_bytes = 0;  // PlaceDatabase::memory_bytes() at most; 0: no limit
+  // Candidates weighed by weight, least recently matched first: a place
+  // seen often outlives one seen once, among the oldest; 1 would be oldest
+  // first whatever the weight.
+  int pool = 64;
+  double loop_protection_s = 3600.0;  // a loop found within the last hour keeps both its scenes
+
+  bool enabled() const { return max_scenes > 0 || max_index_bytes > 0; }
+};
+
 struct PlaceDatabaseOptions {
   ObjectMatchOptions matching;   // object matching (ratio test): index objects, landmarks
   ObjectMatchOptions frame_matching = DefaultFrameMatching();  // step 5 (core/frame_matcher.h)
@@ -154,6 +178,7 @@ struct PlaceDatabaseOptions {
   GeometricCheckOptions geometry;
   TemporalOptions temporal;
   RehearsalOptions rehearsal;
+  RetentionOptions retention;
   DescriptorArenaOptions arena;  // where the stored scenes' descriptors live (huge pages)
 
   Status Validate() const;
@@ -233,8 +258,16 @@ struct PlaceDatabaseStats {
   std::size_t descriptors = 0;
   std::size_t landmarks = 0;
   std::size_t robots = 0;
-  std::size_t memory_bytes = 0;  // descriptors, keypoints, index (approximate)
+  std::size_t memory_bytes = 0;  // descriptors, keypoints, index (approximate): PlaceDatabase::memory_bytes()
   std::size_t rehearsals = 0;    // frames rehearsed into a stored scene instead of stored
+  std::size_t removed_scenes = 0;  // scenes forgotten (Remove) since the database was made
+};
+
+// What Remove did.
+struct Removal {
+  std::vector<SceneId> scenes;        // the scenes removed, ascending (those present of the ones asked)
+  std::size_t landmarks_removed = 0;  // landmarks whose last member went
+  std::size_t rehearsals_removed = 0; // rehearsed frames that pointed at them
 };
 
 // The stored form of a pipeline result: its salient objects with their
@@ -307,6 +340,22 @@ class PlaceDatabase {
   // recognises a frame sent again after a lost answer.
   std::optional<SceneId> FindScene(const RobotId& robot, double capture_time) const;
 
+  // Forgets scenes (retention, an operator's forget): their objects leave
+  // the landmarks (a landmark whose founder goes is represented by its
+  // smallest remaining member, one with no member left goes: LandmarkIndex),
+  // their descriptors go back to the arena, their robot forgets them (a
+  // resend of a forgotten frame is a new frame). Unknown ids are ignored.
+  // A decision taken before the removal and applied after it skips what it
+  // says of removed scenes, as a rebuild of what storage kept does.
+  Removal Remove(std::span<const SceneId> ids);
+
+  // The scenes retention evicts now (RetentionOptions), in eviction order;
+  // empty when within the limits or retention is off. Changes nothing.
+  std::vector<SceneId> SelectEvictions() const;
+
+  // Approximate bytes held: descriptors, keypoints, scenes, landmarks. O(1).
+  std::size_t memory_bytes() const;
+
   // Walks every scene: O(scenes), so callers poll it, not per frame.
   PlaceDatabaseStats stats() const;
   const PlaceDatabaseOptions& options() const { return options_; }
@@ -320,10 +369,20 @@ class PlaceDatabase {
   struct SceneEntry {
     StoredScene scene;
     std::vector<bool> index_object;  // per object: an index object
+    double last_matched = 0.0;       // capture time of the latest frame that stored, rehearsed or looped onto it
+    double last_loop = -1e300;       // capture time of the latest frame that found a loop with it as one end
+    std::size_t bytes = 0;           // its share of memory_bytes()
   };
 
   void Insert(const Decision& decision, StoredScene scene);
   void Rehearse(const Decision& decision);
+  // Retention's bookkeeping: a frame captured at `time` matched the scene (and found a loop with it).
+  void Matched(SceneId id, double time, bool by_loop);
+  void NoteLoops(const Decision& decision, SceneId query);
+  bool Evictable(const SceneEntry& entry) const;
+  void ForgetInRobot(const StoredScene& scene, Removal& removal);
+  static std::size_t SceneBytes(const StoredScene& scene);
+  const StoredObject* LandmarkObject(const LandmarkId& id) const;  // its representative, or the object itself
   void RememberBestLoop(const Decision& decision, RobotState& robot) const;
   void ConsiderRehearsal(Decision& decision, const StoredScene& earlier, int correspondences) const;
   static void DropWhatARehearsalDoesNotKeep(Decision& decision);
@@ -365,6 +424,10 @@ class PlaceDatabase {
   std::unordered_map<ObjectKey, LandmarkId, ObjectKeyHash> landmark_of_;  // index object -> landmark; guarded by mutex_
   LandmarkIndex landmarks_;                                            // guarded by mutex_
   std::size_t rehearsals_ = 0;                                         // frames rehearsed; guarded by mutex_
+  std::set<std::pair<double, SceneId>> by_last_matched_;               // (last_matched, scene): retention's order; guarded by mutex_
+  double newest_capture_time_ = -1e300;                                // of every applied frame; guarded by mutex_
+  std::size_t scene_bytes_ = 0;                                        // sum of SceneEntry::bytes; guarded by mutex_
+  std::size_t removed_scenes_ = 0;                                     // guarded by mutex_
   std::atomic<std::int64_t> next_scene_id_{1};
 };
 

@@ -50,7 +50,7 @@ std::optional<LandmarkId> PlaceDatabase::LandmarkFor(
     const auto known = landmark_of_.find(partner);
     const LandmarkId id = p != pending.end() ? p->second : known != landmark_of_.end() ? known->second : partner;
     if (best && best->id == id) continue;
-    const StoredObject* founder = FindObject(id);
+    const StoredObject* founder = LandmarkObject(id);
     if (founder == nullptr) continue;
     const int n = ObjectCorrespondences(object, *founder, options_.matching);
     if (n > 0 && (!best || n > best->correspondences)) best = LandmarkMatch{id, n};
@@ -126,7 +126,7 @@ TraceStage PlaceDatabase::WhyNotVoted(const StoredScene& c, const Decision& deci
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
     if (!decision.index_object[i] && !options_.probe_with_all_objects) continue;
     for (const LandmarkId& id : landmarks) {
-      const StoredObject* founder = FindObject(id);
+      const StoredObject* founder = LandmarkObject(id);
       if (founder == nullptr || ObjectCorrespondences(c.objects[i], *founder, options_.matching) == 0) continue;
       const LandmarkIndex::Probe probe = landmarks_.Explain(c.objects[i], id);
       const TraceStage stage = probe == LandmarkIndex::Probe::kShortlisted ? TraceStage::kOtherLandmark

@@ -37,11 +37,13 @@ void PlaceDatabase::DropWhatARehearsalDoesNotKeep(Decision& decision) {
 void PlaceDatabase::Rehearse(const Decision& decision) {
   const SceneId into = decision.rehearsal->into;
   std::unique_lock lock(mutex_);
-  if (const auto it = scenes_.find(into); it != scenes_.end()) {
-    StoredScene& scene = it->second.scene;
-    ++scene.weight;
-    scene.last_seen = std::max(scene.last_seen, decision.scene.capture_time);
-  }
+  const auto it = scenes_.find(into);
+  if (it == scenes_.end()) return;  // removed after the decision was taken: storage refused the rehearsal
+  StoredScene& scene = it->second.scene;
+  ++scene.weight;
+  scene.last_seen = std::max(scene.last_seen, decision.scene.capture_time);
+  Matched(into, decision.scene.capture_time, /*by_loop=*/false);
+  NoteLoops(decision, into);
   RobotState& robot = robots_[decision.scene.robot.value];
   robot.by_capture_time.emplace(decision.scene.capture_time, into);
   RememberBestLoop(decision, robot);
@@ -51,6 +53,7 @@ void PlaceDatabase::Rehearse(const Decision& decision) {
 void PlaceDatabase::RestoreRehearsal(const RobotId& robot, double capture_time, SceneId into) {
   std::unique_lock lock(mutex_);
   robots_[robot.value].by_capture_time.emplace(capture_time, into);
+  newest_capture_time_ = std::max(newest_capture_time_, capture_time);
   ++rehearsals_;
 }
 

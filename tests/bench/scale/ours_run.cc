@@ -117,8 +117,7 @@ int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const Query
       db.Restore(decision);
       if (shadow) {
         for (std::size_t k = 0; k < n_objects; ++k) {
-          shadow->Insert(ObjectKey{decision.scene.id, static_cast<int>(k)}, decision.scene.objects[k],
-                         decision.scene.id);
+          shadow->Insert(ObjectKey{decision.scene.id, static_cast<int>(k)}, decision.scene.objects[k]);
         }
       }
       if (static_cast<long>(filled + 1) * 10 >= static_cast<long>(next_report) * total) {

@@ -1,5 +1,6 @@
 // DescriptorArena: copies keep their contents whatever comes after them,
-// across chunks, for copies larger than a chunk and for views of a matrix.
+// across chunks, for copies larger than a chunk and for views of a matrix;
+// released blocks are reused and the arena stops growing under churn.
 #include "core/places/descriptor_arena.h"
 
 #include <cstdint>
@@ -123,6 +124,64 @@ TEST(DescriptorArena, TwoThreadsCopyingAtOnceGetSeparateIntactCopies) {
   for (int t = 0; t < 2; ++t) {
     for (std::size_t i = 0; i < copies[t].size(); ++i) ASSERT_TRUE(Equal(originals[t][i], copies[t][i])) << t << " " << i;
   }
+}
+
+TEST(DescriptorArena, AReleasedBlockIsReusedByACopyThatFitsAndNeighboursMerge) {
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, false});
+  std::mt19937 rng(12);
+  const cv::Mat a = arena.Copy(RandomRows(10, rng));
+  const cv::Mat b = arena.Copy(RandomRows(10, rng));
+  const cv::Mat c = arena.Copy(RandomRows(10, rng));
+  const cv::Mat kept = c.clone();
+  EXPECT_TRUE(arena.Release(a));
+  EXPECT_TRUE(arena.Release(b));  // merges with a's block: 20 rows free in one piece
+  EXPECT_EQ(arena.free_bytes(), 20u * 128);
+  EXPECT_EQ(arena.used_bytes(), 10u * 128);
+  const cv::Mat larger = RandomRows(15, rng);
+  const cv::Mat reused = arena.Copy(larger);
+  EXPECT_EQ(reused.data, a.data);  // fits only in the merged block
+  EXPECT_TRUE(Equal(reused, larger));
+  EXPECT_TRUE(Equal(c, kept));  // the neighbour is untouched
+  EXPECT_EQ(arena.free_bytes(), 5u * 128);
+  EXPECT_FALSE(arena.Release(larger));  // not the arena's
+}
+
+TEST(DescriptorArena, AdoptedMemoryIsNeverReleased) {
+  auto owner = std::make_shared<std::vector<unsigned char>>(128 * 8);
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, false});
+  arena.Adopt(ExternalDescriptorMemory{owner, owner->data(), owner->size()});
+  const cv::Mat view(8, 128, CV_8U, owner->data());
+  EXPECT_FALSE(arena.Release(view));
+  EXPECT_EQ(arena.free_bytes(), 0u);
+}
+
+TEST(DescriptorArena, AnOversizedCopyIsUnmappedWhenReleased) {
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, false});
+  std::mt19937 rng(13);
+  const cv::Mat big = arena.Copy(RandomRows(20000, rng));
+  const std::size_t mapped = arena.mapped_bytes();
+  EXPECT_TRUE(arena.Release(big));
+  EXPECT_LT(arena.mapped_bytes(), mapped);
+  EXPECT_EQ(arena.used_bytes(), 0u);
+  EXPECT_FALSE(arena.Holds(big));
+}
+
+TEST(DescriptorArena, ChurnAtABoundedSizeStopsMappingNewChunks) {
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, false});
+  std::mt19937 rng(14);
+  std::vector<cv::Mat> live;
+  std::size_t mapped_after_warm_up = 0;
+  for (int i = 0; i < 20000; ++i) {  // objects of 1-96 rows, at most 300 live (about 1.8 MB)
+    live.push_back(arena.Copy(RandomRows(1 + static_cast<int>(rng() % 96), rng)));
+    if (live.size() > 300) {
+      const std::size_t victim = rng() % live.size();
+      ASSERT_TRUE(arena.Release(live[victim]));
+      live.erase(live.begin() + static_cast<std::ptrdiff_t>(victim));
+    }
+    if (i == 2000) mapped_after_warm_up = arena.mapped_bytes();
+  }
+  EXPECT_LE(arena.mapped_bytes(), mapped_after_warm_up + 2 * kMiB);  // 18,000 more copies, at most two more chunks
+  EXPECT_LT(arena.mapped_bytes(), 8 * kMiB);  // without reuse: over 100 MB
 }
 
 }  // namespace

@@ -1,0 +1,162 @@
+// Forgetting (Remove) and retention (RetentionOptions): what leaves the
+// database when an operator forgets scenes or a limit is passed, and which
+// scenes a limit evicts.
+#include <algorithm>
+#include <mutex>
+
+#include "core/places/place_database.h"
+
+namespace placerec {
+namespace {
+
+// What a landmark costs beside its scene's bytes: its entry, a tree entry
+// with its sketch, the slot map's node (LandmarkIndex::memory_bytes counts
+// them exactly but walks every landmark).
+constexpr std::size_t kLandmarkBytes = 256;
+constexpr std::size_t kIndexObjectBytes = 48;  // a landmark_of_ node
+
+}  // namespace
+
+std::size_t PlaceDatabase::SceneBytes(const StoredScene& scene) {
+  std::size_t bytes = sizeof(SceneEntry) + 64;
+  for (const StoredObject& o : scene.objects) {
+    bytes += o.descriptors.total() + o.keypoints.size() * sizeof(cv::Point2f) + sizeof(StoredObject);
+  }
+  return bytes;
+}
+
+std::size_t PlaceDatabase::memory_bytes() const {
+  std::shared_lock lock(mutex_);
+  return scene_bytes_ + landmarks_.size() * kLandmarkBytes + landmark_of_.size() * kIndexObjectBytes;
+}
+
+const StoredObject* PlaceDatabase::LandmarkObject(const LandmarkId& id) const {
+  if (const StoredObject* representative = landmarks_.Representative(id)) return representative;
+  return FindObject(id);
+}
+
+void PlaceDatabase::Matched(SceneId id, double time, bool by_loop) {
+  const auto it = scenes_.find(id);
+  if (it == scenes_.end()) return;
+  SceneEntry& entry = it->second;
+  if (by_loop) entry.last_loop = std::max(entry.last_loop, time);
+  if (time <= entry.last_matched) return;
+  by_last_matched_.erase({entry.last_matched, id});
+  entry.last_matched = time;
+  by_last_matched_.emplace(time, id);
+}
+
+// The frame (stored as `query`, or rehearsed into it) and the scenes it
+// closed loops onto are matched now.
+void PlaceDatabase::NoteLoops(const Decision& decision, SceneId query) {
+  const double t = decision.scene.capture_time;
+  newest_capture_time_ = std::max(newest_capture_time_, t);
+  for (const Loop& loop : decision.loops) Matched(loop.scene, t, /*by_loop=*/true);
+  if (!decision.loops.empty()) Matched(query, t, /*by_loop=*/true);
+}
+
+bool PlaceDatabase::Evictable(const SceneEntry& entry) const {
+  if (entry.last_loop >= newest_capture_time_ - options_.retention.loop_protection_s) return false;
+  const auto robot = robots_.find(entry.scene.robot.value);
+  if (robot == robots_.end()) return true;
+  const std::deque<SceneId>& recent = robot->second.recent;
+  return std::find(recent.begin(), recent.end(), entry.scene.id) == recent.end();
+}
+
+std::vector<SceneId> PlaceDatabase::SelectEvictions() const {
+  const RetentionOptions& limits = options_.retention;
+  std::vector<SceneId> victims;
+  if (!limits.enabled()) return victims;
+  std::shared_lock lock(mutex_);
+  std::size_t scenes = scenes_.size();
+  std::size_t bytes = scene_bytes_ + landmarks_.size() * kLandmarkBytes + landmark_of_.size() * kIndexObjectBytes;
+  const auto over = [&] {
+    return (limits.max_scenes > 0 && scenes > limits.max_scenes) ||
+           (limits.max_index_bytes > 0 && bytes > limits.max_index_bytes);
+  };
+  // The pool: the least recently matched evictable scenes, in that order.
+  std::vector<const SceneEntry*> pool;
+  auto next = by_last_matched_.begin();
+  const auto fill = [&] {
+    for (; next != by_last_matched_.end() && pool.size() < static_cast<std::size_t>(limits.pool); ++next) {
+      const SceneEntry& entry = scenes_.at(next->second);
+      if (Evictable(entry)) pool.push_back(&entry);
+    }
+  };
+  while (over()) {
+    fill();
+    if (pool.empty()) break;  // every scene is protected: the limit waits for one to age
+    const auto lightest = std::min_element(pool.begin(), pool.end(), [](const SceneEntry* a, const SceneEntry* b) {
+      return a->scene.weight < b->scene.weight;  // the first of the lightest: the least recently matched
+    });
+    const SceneEntry& victim = **lightest;
+    pool.erase(lightest);
+    victims.push_back(victim.scene.id);
+    --scenes;
+    bytes -= std::min(bytes, victim.bytes);
+  }
+  return victims;
+}
+
+// The robot's record of a removed scene: its place among the recent
+// frames, its capture times (its own and those rehearsed into it), the
+// previous loops that closed on it.
+void PlaceDatabase::ForgetInRobot(const StoredScene& scene, Removal& removal) {
+  const auto it = robots_.find(scene.robot.value);
+  if (it == robots_.end()) return;
+  RobotState& robot = it->second;
+  std::erase(robot.recent, scene.id);
+  auto at = robot.by_capture_time.lower_bound(scene.capture_time);
+  const auto end = robot.by_capture_time.upper_bound(std::max(scene.capture_time, scene.last_seen));
+  while (at != end) {
+    if (at->second != scene.id) {
+      ++at;
+      continue;
+    }
+    if (at->first != scene.capture_time) ++removal.rehearsals_removed;
+    at = robot.by_capture_time.erase(at);
+  }
+  for (std::optional<Loop>& best : robot.recent_best) {
+    if (best && best->scene == scene.id) best.reset();
+  }
+  if (robot.by_capture_time.empty()) robots_.erase(it);
+}
+
+Removal PlaceDatabase::Remove(std::span<const SceneId> ids) {
+  Removal removal;
+  std::unique_lock lock(mutex_);
+  for (const SceneId id : ids) {
+    if (scenes_.count(id) != 0) removal.scenes.push_back(id);
+  }
+  std::sort(removal.scenes.begin(), removal.scenes.end());
+  removal.scenes.erase(std::unique(removal.scenes.begin(), removal.scenes.end()), removal.scenes.end());
+  const std::size_t landmarks_before = landmarks_.size();
+  // Members first, while every removed scene's objects are still there to
+  // stand in for a landmark a moment (a removed founder's successor may be
+  // removed in the same call).
+  const LandmarkIndex::ObjectLookup object_of = [this](const ObjectKey& key) { return FindObject(key); };
+  for (const SceneId id : removal.scenes) {
+    const StoredScene& scene = scenes_.at(id).scene;
+    for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+      const auto landmark = landmark_of_.find(ObjectKey{id, static_cast<int>(i)});
+      if (landmark == landmark_of_.end()) continue;
+      landmarks_.RemoveMember(landmark->second, landmark->first, object_of);
+      landmark_of_.erase(landmark);
+    }
+  }
+  removal.landmarks_removed = landmarks_before - landmarks_.size();
+  for (const SceneId id : removal.scenes) {
+    const auto it = scenes_.find(id);
+    SceneEntry& entry = it->second;
+    ForgetInRobot(entry.scene, removal);
+    for (const StoredObject& o : entry.scene.objects) arena_.Release(o.descriptors);
+    by_last_matched_.erase({entry.last_matched, id});
+    scene_bytes_ -= entry.bytes;
+    scenes_.erase(it);
+  }
+  rehearsals_ -= std::min(rehearsals_, removal.rehearsals_removed);
+  removed_scenes_ += removal.scenes.size();
+  return removal;
+}
+
+}  // namespace placerec

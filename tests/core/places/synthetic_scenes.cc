@@ -1,0 +1,44 @@
+#include "tests/core/places/synthetic_scenes.h"
+
+#include <algorithm>
+
+namespace placerec {
+
+SalientObject RandomObject(std::mt19937& rng, int n) {
+  SalientObject o;
+  std::uniform_int_distribution<int> value(0, 120);
+  std::uniform_real_distribution<float> pos(0.0f, 700.0f);
+  o.descriptors.create(n, 128, CV_32F);
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < 128; ++c) o.descriptors.at<float>(r, c) = static_cast<float>(value(rng));
+    o.keypoints.emplace_back(cv::Point2f(pos(rng), pos(rng)), 3.0f);
+  }
+  o.bbox = cv::Rect(10, 10, 50, 50);
+  o.area = 2500.0;
+  o.saliency = 0.9;
+  return o;
+}
+
+SalientObject Reobserve(const SalientObject& o, std::mt19937& rng) {
+  SalientObject seen = o;
+  seen.descriptors = o.descriptors.clone();
+  std::uniform_int_distribution<int> noise(-3, 3);
+  for (int r = 0; r < seen.descriptors.rows; ++r) {
+    for (int c = 0; c < 128; ++c) {
+      float& v = seen.descriptors.at<float>(r, c);
+      v = std::max(0.0f, v + static_cast<float>(noise(rng)));
+    }
+  }
+  return seen;
+}
+
+SceneDescription SceneOf(std::vector<SalientObject> objects) {
+  SceneDescription s;
+  s.image_size = cv::Size(768, 512);
+  s.salient_objects = std::move(objects);
+  for (const SalientObject& o : s.salient_objects) s.sift_kept += o.descriptors.rows;
+  s.sift_total = s.sift_kept * 3;
+  return s;
+}
+
+}  // namespace placerec
