@@ -9,6 +9,9 @@ add_library(placerec_storage
   frame_validation.cc
   frame_inserter.cc
   frame_writer.cc
+  descriptor_space.cc
+  scene_deleter.cc
+  retention.cc
   operator_reads.cc
   decision_reader.cc
   read_pool.cc

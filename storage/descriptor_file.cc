@@ -234,6 +234,19 @@ Result<std::int64_t> DescriptorFile::Append(std::span<const std::uint8_t> rows) 
   return at;
 }
 
+Status DescriptorFile::WriteAt(std::int64_t offset, std::span<const std::uint8_t> rows) {
+  if (rows.size() % kDescriptorBytes != 0 || offset < kDescriptorFileHeaderBytes || offset % kDescriptorBytes != 0 ||
+      offset + static_cast<std::int64_t>(rows.size()) > end_) {
+    return InternalError("descriptor rows of " + std::to_string(rows.size()) + " bytes at " + std::to_string(offset) +
+                         ": not whole rows inside the file");
+  }
+  if (const int err = WriteAll(fd_.get(), rows.data(), rows.size(), offset); err != 0) {
+    return WriteError(path_, "write", err);
+  }
+  unsynced_ = unsynced_ || !rows.empty();
+  return Status::Ok();
+}
+
 Status DescriptorFile::Sync() {
   if (!unsynced_) return Status::Ok();
   if (fdatasync(fd_.get()) != 0) return WriteError(path_, "fdatasync", errno);

@@ -102,7 +102,12 @@ class DescriptorFile {
   // UNAVAILABLE on another I/O error; end() stays where it was.
   Result<std::int64_t> Append(std::span<const std::uint8_t> rows);
 
-  // Makes every append durable (fdatasync); nothing to do when none since the last.
+  // Writes the rows at `offset`, inside the file (an extent of deleted
+  // objects' rows that no committed row uses: descriptor_free). A multiple
+  // of 128 bytes; the errors of Append.
+  Status WriteAt(std::int64_t offset, std::span<const std::uint8_t> rows);
+
+  // Makes every write durable (fdatasync); nothing to do when none since the last.
   Status Sync();
 
   // Forgets the appends past `end` (a frame or a transaction that failed)

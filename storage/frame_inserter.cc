@@ -23,6 +23,7 @@ struct FrameInserter::Statements {
   Statement set_descriptor_end;
   Statement rehearse_scene;
   Statement insert_rehearsal;
+  Statement landmark_member;
 };
 
 FrameInserter::FrameInserter(std::unique_ptr<Statements> statements) : statements_(std::move(statements)) {}
@@ -53,6 +54,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
       "UPDATE scenes SET weight = weight + 1, last_seen = max(coalesce(last_seen, capture_time), ?3) "
       "WHERE id = ?1 AND robot_id = ?2 RETURNING capture_time",
       "INSERT INTO rehearsals(robot_id, capture_time, scene_id, receive_time, overlap) VALUES (?1, ?2, ?3, ?4, ?5)",
+      "SELECT 1 FROM objects WHERE landmark_scene = ?1 AND landmark_index = ?2 AND is_index = 1 LIMIT 1",
   };
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
@@ -60,7 +62,7 @@ Result<FrameInserter> FrameInserter::Prepare(const Connection& connection) {
   return FrameInserter(std::make_unique<Statements>(
       Statements{std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]), std::move(s[4]), std::move(s[5]),
                  std::move(s[6]), std::move(s[7]), std::move(s[8]), std::move(s[9]), std::move(s[10]),
-                 std::move(s[11]), std::move(s[12]), std::move(s[13]), std::move(s[14])}));
+                 std::move(s[11]), std::move(s[12]), std::move(s[13]), std::move(s[14]), std::move(s[15])}));
 }
 
 Result<std::int64_t> FrameInserter::RobotRow(const RobotId& robot) {
@@ -99,7 +101,7 @@ Status FrameInserter::InsertScene(const FrameRecord& frame, std::int64_t robot_r
 }
 
 Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmarks& landmarks,
-                                    DescriptorFile& descriptors) {
+                                    DescriptorFile& descriptors, DescriptorSpace& space) {
   const StoredScene& scene = decision.scene;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
     const StoredObject& o = scene.objects[i];
@@ -124,7 +126,7 @@ Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmar
       }
       if (Status s = insert.Run(); !s.ok()) return s;
     }
-    Result<std::int64_t> offset = descriptors.Append(DescriptorBytes(o.descriptors, scratch_));
+    Result<std::int64_t> offset = space.Place(DescriptorBytes(o.descriptors, scratch_), descriptors);
     if (!offset.ok()) return offset.status();
     StatementUse features(statements_->insert_features);
     features.Bind(1, row).BindBlob(2, {}).BindBlob(3, KeypointBytes(o.keypoints)).Bind(4, *offset);
@@ -133,10 +135,13 @@ Status FrameInserter::InsertObjects(const Decision& decision, const FrameLandmar
   return Status::Ok();
 }
 
-// An earlier object becomes an index object: it must be stored and not one already.
-Status FrameInserter::Promote(const Decision& decision, const FrameLandmarks& landmarks) {
+// An earlier object becomes an index object: it must be stored and not one
+// already (unless its scene was deleted since the decision).
+Status FrameInserter::Promote(const Decision& decision, const FrameLandmarks& landmarks,
+                              const RecentlyDeleted& deleted) {
   for (std::size_t k = 0; k < decision.promoted.size(); ++k) {
     const ObjectKey& key = decision.promoted[k];
+    if (deleted.Contains(key.scene)) continue;
     const LandmarkId& landmark = landmarks.of_promoted[k];
     StatementUse update(statements_->promote);
     update.Bind(1, ObjectRowId(key)).Bind(2, landmark.scene.value).Bind(3, landmark.index);
@@ -148,25 +153,42 @@ Status FrameInserter::Promote(const Decision& decision, const FrameLandmarks& la
   return Status::Ok();
 }
 
-// Every assignment in Decision order; each landmark must be a stored
-// object that founded its landmark (its own landmark is itself).
-Status FrameInserter::InsertAssignments(const Decision& decision) {
-  const SceneId c = decision.scene.id;
-  for (std::size_t k = 0; k < decision.landmark_of.size(); ++k) {
-    const auto& [object, landmark] = decision.landmark_of[k];
-    {
-      StatementUse founder(statements_->landmark_of_row);
-      Result<bool> row = founder.Bind(1, ObjectRowId(landmark)).Step();
-      if (!row.ok()) return row.status();
-      if (!*row || founder.IsNull(0) || founder.Int64(0) != landmark.scene.value ||
-          founder.Int(1) != landmark.index) {
-        return InvalidFrame(decision.scene, "landmark " + KeyText(landmark) + " of " + KeyText(object) +
-                                           " is not a stored object founding a landmark");
+// A landmark is a stored object that founded it (its own landmark is
+// itself); once that object is deleted, while any stored object belongs to
+// it; or, when its last member was deleted since the decision, this
+// frame's object founds it again.
+Status FrameInserter::CheckLandmark(const Decision& decision, const ObjectKey& object, const LandmarkId& landmark,
+                                    const RecentlyDeleted& deleted) {
+  {
+    StatementUse founder(statements_->landmark_of_row);
+    Result<bool> row = founder.Bind(1, ObjectRowId(landmark)).Step();
+    if (!row.ok()) return row.status();
+    if (*row) {
+      if (!founder.IsNull(0) && founder.Int64(0) == landmark.scene.value && founder.Int(1) == landmark.index) {
+        return Status::Ok();
       }
+      return InvalidFrame(decision.scene, "landmark " + KeyText(landmark) + " of " + KeyText(object) +
+                                             " is not a stored object founding a landmark (it belongs to another)");
     }
+  }
+  StatementUse member(statements_->landmark_member);
+  Result<bool> row = member.Bind(1, landmark.scene.value).Bind(2, landmark.index).Step();
+  if (!row.ok()) return row.status();
+  if (*row || deleted.Contains(landmark.scene)) return Status::Ok();
+  return InvalidFrame(decision.scene, "landmark " + KeyText(landmark) + " of " + KeyText(object) +
+                                         " is not a stored object founding a landmark");
+}
+
+// Every assignment in Decision order, but those of objects deleted since.
+Status FrameInserter::InsertAssignments(const Decision& decision, const RecentlyDeleted& deleted) {
+  const SceneId c = decision.scene.id;
+  int position = 0;
+  for (const auto& [object, landmark] : decision.landmark_of) {
+    if (deleted.Contains(object.scene)) continue;
+    if (Status s = CheckLandmark(decision, object, landmark, deleted); !s.ok()) return s;
     StatementUse insert(statements_->insert_assignment);
     insert.Bind(1, c.value)
-        .Bind(2, static_cast<int>(k))
+        .Bind(2, position++)
         .Bind(3, object.scene.value)
         .Bind(4, object.index)
         .Bind(5, landmark.scene.value)
@@ -198,9 +220,14 @@ Status FrameInserter::CheckLoopScene(const StoredScene& scene, const Loop& loop)
 
 // A rehearsed frame (Decision::rehearsal): the scene it strengthens must be
 // a stored scene of its robot; returns that scene's capture time.
-Result<double> FrameInserter::Rehearse(const FrameRecord& frame, std::int64_t robot_row) {
+Result<double> FrameInserter::Rehearse(const FrameRecord& frame, std::int64_t robot_row,
+                                       const RecentlyDeleted& deleted) {
   const Decision& decision = frame.decision;
   const SceneId into = decision.rehearsal->into;
+  if (deleted.Contains(into)) {
+    return Status(StatusCode::kAborted, "the frame was rehearsed into scene " + std::to_string(into.value) +
+                                            ", deleted since; send it again");
+  }
   double into_capture_time = 0.0;
   {
     StatementUse update(statements_->rehearse_scene);
@@ -259,24 +286,26 @@ Result<LoopRecord> FrameInserter::InsertLoop(const FrameRecord& frame, const Loo
 }
 
 Result<std::vector<LoopRecord>> FrameInserter::Insert(const FrameRecord& frame, const FrameLandmarks& landmarks,
-                                                      DescriptorFile& descriptors) {
+                                                      DescriptorFile& descriptors, DescriptorSpace& space,
+                                                      const RecentlyDeleted& deleted) {
   const Decision& decision = frame.decision;
   Result<std::int64_t> robot = RobotRow(decision.scene.robot);
   if (!robot.ok()) return robot.status();
   double query_capture_time = decision.scene.capture_time;
   if (decision.rehearsal) {
-    Result<double> into_capture_time = Rehearse(frame, *robot);
+    Result<double> into_capture_time = Rehearse(frame, *robot, deleted);
     if (!into_capture_time.ok()) return into_capture_time.status();
     query_capture_time = *into_capture_time;
   } else {
     if (Status s = InsertScene(frame, *robot); !s.ok()) return s;
-    if (Status s = InsertObjects(decision, landmarks, descriptors); !s.ok()) return s;
-    if (Status s = Promote(decision, landmarks); !s.ok()) return s;
-    if (Status s = InsertAssignments(decision); !s.ok()) return s;
+    if (Status s = InsertObjects(decision, landmarks, descriptors, space); !s.ok()) return s;
+    if (Status s = Promote(decision, landmarks, deleted); !s.ok()) return s;
+    if (Status s = InsertAssignments(decision, deleted); !s.ok()) return s;
   }
   std::vector<LoopRecord> loops;
   loops.reserve(decision.loops.size());
   for (const Loop& loop : decision.loops) {
+    if (deleted.Contains(loop.scene)) continue;
     Result<LoopRecord> record = InsertLoop(frame, loop, decision.place(), query_capture_time);
     if (!record.ok()) return record.status();
     loops.push_back(std::move(*record));

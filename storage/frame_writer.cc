@@ -8,12 +8,12 @@
 
 namespace placerec::storage {
 
-FrameWriter::FrameWriter(Connection connection, FrameInserter inserter, DescriptorFile descriptors,
+FrameWriter::FrameWriter(Connection connection, WriterStatements statements, DescriptorFile descriptors,
                          const FrameWriterOptions& options)
     : options_(options),
       wal_path_(connection.path() + "-wal"),
       connection_(std::move(connection)),
-      inserter_(std::move(inserter)),
+      sql_(std::move(statements)),
       descriptors_(std::move(descriptors)),
       committed_descriptor_end_(descriptors_.end()),
       thread_([this] { Run(); }) {}
@@ -31,13 +31,26 @@ Result<FrameWritten> FrameWriter::Write(FrameRecord frame, FrameLandmarks landma
   std::future<Result<FrameWritten>> done;
   {
     std::lock_guard lock(mutex_);
-    if (queue_.size() >= static_cast<std::size_t>(options_.max_queued_frames)) {
-      return ResourceExhaustedError("the storage writer queue is full (" + std::to_string(queue_.size()) +
+    if (queued_frames_now_ >= static_cast<std::size_t>(options_.max_queued_frames)) {
+      return ResourceExhaustedError("the storage writer queue is full (" + std::to_string(queued_frames_now_) +
                                     " frames waiting for their commit); retry later");
     }
-    queue_.push_back(Pending{std::move(frame), std::move(landmarks), {}});
-    done = queue_.back().done.get_future();
-    ++queued_frames_;
+    auto& pending = std::get<Pending>(queue_.emplace_back(Pending{std::move(frame), std::move(landmarks), {}}));
+    done = pending.done.get_future();
+    ++queued_frames_now_;
+    ++queued_;
+  }
+  work_.notify_one();
+  return done.get();
+}
+
+Result<ScenesDeleted> FrameWriter::Delete(std::vector<SceneId> ids) {
+  std::future<Result<ScenesDeleted>> done;
+  {
+    std::lock_guard lock(mutex_);
+    auto& pending = std::get<PendingDeletion>(queue_.emplace_back(PendingDeletion{std::move(ids), {}}));
+    done = pending.done.get_future();
+    ++queued_;
   }
   work_.notify_one();
   return done.get();
@@ -45,34 +58,63 @@ Result<FrameWritten> FrameWriter::Write(FrameRecord frame, FrameLandmarks landma
 
 Status FrameWriter::Flush() {
   std::unique_lock lock(mutex_);
-  const std::uint64_t target = queued_frames_;
-  answered_.wait(lock, [&] { return answered_frames_ >= target; });
+  const std::uint64_t target = queued_;
+  answered_cv_.wait(lock, [&] { return answered_ >= target; });
   return Status::Ok();
 }
 
 void FrameWriter::Run() {
   for (;;) {
-    std::vector<Pending> group = TakeGroup();
-    if (group.empty()) return;
-    CommitGroup(group);
+    Work work = TakeWork();
+    std::size_t answered = 0;
+    if (work.deletion) {
+      work.deletion->done.set_value(CommitDeletion(work.deletion->ids));
+      answered = 1;
+    } else if (!work.frames.empty()) {
+      CommitGroup(work.frames);
+      answered = work.frames.size();
+    } else {
+      return;
+    }
     {
       std::lock_guard lock(mutex_);
-      answered_frames_ += group.size();
+      answered_ += answered;
     }
-    answered_.notify_all();
+    answered_cv_.notify_all();
     TruncateWalIfLarge();
   }
 }
 
-std::vector<FrameWriter::Pending> FrameWriter::TakeGroup() {
+FrameWriter::Work FrameWriter::TakeWork() {
   std::unique_lock lock(mutex_);
   work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-  std::vector<Pending> group;
-  while (!queue_.empty() && group.size() < static_cast<std::size_t>(options_.max_frames_per_transaction)) {
-    group.push_back(std::move(queue_.front()));
+  Work work;
+  if (!queue_.empty() && std::holds_alternative<PendingDeletion>(queue_.front())) {
+    work.deletion = std::move(std::get<PendingDeletion>(queue_.front()));
     queue_.pop_front();
+    return work;
   }
-  return group;
+  while (!queue_.empty() && std::holds_alternative<Pending>(queue_.front()) &&
+         work.frames.size() < static_cast<std::size_t>(options_.max_frames_per_transaction)) {
+    work.frames.push_back(std::move(std::get<Pending>(queue_.front())));
+    queue_.pop_front();
+    --queued_frames_now_;
+  }
+  return work;
+}
+
+// One transaction; the scenes count as deleted for later frames once it commits.
+Result<ScenesDeleted> FrameWriter::CommitDeletion(const std::vector<SceneId>& ids) {
+  Result<Transaction> transaction = Transaction::Begin(connection_, TransactionKind::kImmediate);
+  if (!transaction.ok()) return transaction.status();
+  Result<ScenesDeleted> deleted = sql_.deleter.Delete(ids, sql_.space);
+  if (!deleted.ok()) {
+    spdlog::warn("storage: deleting {} scenes failed: {}", ids.size(), deleted.status().ToString());
+    return deleted.status();
+  }
+  if (Status s = transaction->Commit(); !s.ok()) return s;
+  for (const SceneId id : deleted->scenes) deleted_.Add(id);
+  return deleted;
 }
 
 Result<std::vector<LoopRecord>> FrameWriter::WriteInSavepoint(const Pending& pending) {
@@ -85,7 +127,8 @@ Result<std::vector<LoopRecord>> FrameWriter::WriteInSavepoint(const Pending& pen
 Result<std::vector<LoopRecord>> FrameWriter::InsertInSavepoint(const Pending& pending) {
   Result<Savepoint> savepoint = Savepoint::Begin(connection_);
   if (!savepoint.ok()) return savepoint.status();
-  Result<std::vector<LoopRecord>> loops = inserter_.Insert(pending.frame, pending.landmarks, descriptors_);
+  Result<std::vector<LoopRecord>> loops =
+      sql_.inserter.Insert(pending.frame, pending.landmarks, descriptors_, sql_.space, deleted_);
   if (!loops.ok()) return loops.status();  // the savepoint's destructor rolls the frame back
   if (Status s = savepoint->Release(); !s.ok()) return s;
   return loops;
@@ -136,12 +179,13 @@ void FrameWriter::CommitGroup(std::vector<Pending>& group) {
   }
 }
 
-// The group's descriptors durable, then their end recorded in the
-// transaction (descriptor_file.h: every committed offset points at synced bytes).
+// The group's descriptors durable (appended or written into free
+// extents), then the file's end recorded in the transaction when it moved
+// (descriptor_file.h: every committed offset points at synced bytes).
 Status FrameWriter::CommitDescriptors() {
-  if (descriptors_.end() == committed_descriptor_end_) return Status::Ok();
   if (Status s = descriptors_.Sync(); !s.ok()) return s;
-  return inserter_.SetDescriptorEnd(descriptors_.end());
+  if (descriptors_.end() == committed_descriptor_end_) return Status::Ok();
+  return sql_.inserter.SetDescriptorEnd(descriptors_.end());
 }
 
 // Non-blocking: a reader still using the WAL makes the checkpoint give up

@@ -64,6 +64,7 @@ struct OperatorReads::Statements {
   Statement loop_pairs;
   Statement counts;
   Statement robots;
+  Statement select_scenes;
 };
 
 OperatorReads::OperatorReads(Connection& connection, std::unique_ptr<Statements> statements)
@@ -87,7 +88,7 @@ Result<OperatorReads> OperatorReads::Prepare(Connection& connection) {
       "SELECT (SELECT count(*) FROM robots), (SELECT count(*) FROM scenes), "
       "(SELECT coalesce(sum(object_count), 0) FROM scenes), (SELECT count(*) FROM objects WHERE is_index = 1), "
       "(SELECT coalesce(sum(stored_descriptors), 0) FROM scenes), (SELECT count(*) FROM loops), "
-      "(SELECT count(*) FROM rehearsals)",
+      "(SELECT count(*) FROM rehearsals), (SELECT coalesce(sum(bytes), 0) FROM descriptor_free)",
       // One pass over scenes and one over loops, whatever the number of robots.
       "WITH ends(robot_id, loop_id) AS ("
       "  SELECT s.robot_id, l.id FROM loops l JOIN scenes s ON s.id = l.query_scene "
@@ -98,6 +99,8 @@ Result<OperatorReads> OperatorReads::Prepare(Connection& connection) {
       "SELECT r.name, c.scenes, c.last_capture, coalesce(lc.loops, 0) FROM scene_counts c "
       "JOIN robots r ON r.id = c.robot_id LEFT JOIN loop_counts lc ON lc.robot_id = c.robot_id "
       "ORDER BY r.name LIMIT ?1",
+      "SELECT s.id FROM scenes s WHERE (?1 IS NULL OR s.robot_id = (SELECT id FROM robots WHERE name = ?1)) "
+      "AND s.capture_time >= ?2 AND s.capture_time < ?3 ORDER BY s.id",
   };
 #undef PLACEREC_SCENE_SUMMARY_COLUMNS
 #undef PLACEREC_LOOPS_SELECT
@@ -107,7 +110,7 @@ Result<OperatorReads> OperatorReads::Prepare(Connection& connection) {
   return OperatorReads(connection, std::make_unique<Statements>(Statements{
                                        std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]),
                                        std::move(s[4]), std::move(s[5]), std::move(s[6]), std::move(s[7]),
-                                       std::move(s[8])}));
+                                       std::move(s[8]), std::move(s[9])}));
 }
 
 Result<std::vector<ObjectSummary>> OperatorReads::Objects(SceneId id) {
@@ -253,7 +256,28 @@ Result<StoreCounts> OperatorReads::Counts() {
   counts.descriptors = use.Int64(4);
   counts.loops = use.Int64(5);
   counts.rehearsals = use.Int64(6);
+  counts.descriptor_free_bytes = use.Int64(7);
   return counts;
+}
+
+Result<std::vector<SceneId>> OperatorReads::SelectScenes(const SceneSelection& selection) {
+  Result<Transaction> snapshot = Transaction::Begin(*connection_, TransactionKind::kDeferred);
+  if (!snapshot.ok()) return snapshot.status();
+  StatementUse use(statements_->select_scenes);
+  if (selection.robot) {
+    use.Bind(1, selection.robot->value);
+  } else {
+    use.BindNull(1);
+  }
+  use.Bind(2, selection.from).Bind(3, selection.until);
+  std::vector<SceneId> ids;
+  for (;;) {
+    Result<bool> row = use.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    ids.push_back(SceneId{use.Int64(0)});
+  }
+  return ids;
 }
 
 }  // namespace placerec::storage

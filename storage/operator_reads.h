@@ -30,6 +30,7 @@ class OperatorReads {
   Result<std::vector<RobotSummary>> ListRobots(int limit);
   // Rows only; the file sizes are the caller's.
   Result<StoreCounts> Counts();
+  Result<std::vector<SceneId>> SelectScenes(const SceneSelection& selection);
 
  private:
   struct Statements;

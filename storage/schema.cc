@@ -137,6 +137,28 @@ const Migration kVersion3{
         "PRAGMA user_version = 3",
     }};
 
+// Version 4: forgetting (retention, an operator's forget; store.h
+// DeleteScenes). descriptor_free lists the descriptor file's extents whose
+// objects were deleted, merged with their free neighbours; new descriptors
+// go into the smallest extent that holds them before the file grows. The
+// indexes find what a deleted scene is the far end of: loops onto it,
+// assignments of its objects (promotions made by later frames), the objects
+// of a landmark whose founder goes.
+const Migration kVersion4{
+    4,
+    "descriptor_free; indexes loops(other_scene), landmark_assignments(object_scene), objects(landmark)",
+    {
+        R"sql(CREATE TABLE descriptor_free (
+  offset INTEGER PRIMARY KEY CHECK (offset > 0 AND offset % 128 = 0),
+  bytes  INTEGER NOT NULL CHECK (bytes > 0 AND bytes % 128 = 0)
+) STRICT)sql",
+        "CREATE INDEX descriptor_free_by_size ON descriptor_free(bytes, offset)",
+        "CREATE INDEX loops_by_other_scene ON loops(other_scene)",
+        "CREATE INDEX landmark_assignments_by_object ON landmark_assignments(object_scene, object_index)",
+        "CREATE INDEX objects_by_landmark ON objects(landmark_scene, landmark_index) WHERE is_index = 1",
+        "PRAGMA user_version = 4",
+    }};
+
 constexpr char kSqliteMagic[] = "SQLite format 3";  // and its NUL: the first 16 bytes of the file
 constexpr std::size_t kHeaderBytes = 100;
 
@@ -192,7 +214,7 @@ Status Refused(const Status& s, const std::string& path) {
 }  // namespace
 
 const std::vector<Migration>& Migrations() {
-  static const std::vector<Migration> migrations = {kVersion1, kVersion2, kVersion3};
+  static const std::vector<Migration> migrations = {kVersion1, kVersion2, kVersion3, kVersion4};
   return migrations;
 }
 

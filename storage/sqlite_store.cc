@@ -14,6 +14,8 @@
 #include "storage/frame_inserter.h"
 #include "storage/frame_validation.h"
 #include "storage/frame_writer.h"
+#include "storage/scene_deleter.h"
+#include "storage/descriptor_space.h"
 #include "storage/read_pool.h"
 #include "storage/schema.h"
 #include "storage/sqlite_handle.h"
@@ -86,6 +88,13 @@ class SqliteStore final : public Store {
     counts->wal_bytes = FileBytes(path_ + "-wal");
     counts->descriptor_file_bytes = FileBytes(storage::DescriptorFilePath(path_));
     return counts;
+  }
+
+  Result<ScenesDeleted> DeleteScenes(std::vector<SceneId> ids) override { return writer_->Delete(std::move(ids)); }
+
+  Result<std::vector<SceneId>> SelectScenes(const SceneSelection& selection) override {
+    storage::ReadPool::Lease reader = readers_->Acquire();
+    return reader->operator_reads().SelectScenes(selection);
   }
 
   Status Flush() override { return writer_->Flush(); }
@@ -183,14 +192,19 @@ Result<std::unique_ptr<Store>> OpenSqliteStore(const SqliteStoreOptions& options
   if (!descriptors.ok()) return descriptors.status();
   Result<storage::FrameInserter> inserter = storage::FrameInserter::Prepare(*connection);
   if (!inserter.ok()) return inserter.status();
+  Result<storage::SceneDeleter> deleter = storage::SceneDeleter::Prepare(*connection);
+  if (!deleter.ok()) return deleter.status();
+  Result<storage::DescriptorSpace> space = storage::DescriptorSpace::Prepare(*connection);
+  if (!space.ok()) return space.status();
   Result<std::unique_ptr<storage::ReadPool>> readers =
       storage::ReadPool::Open(path, options.read_connections, options.busy_timeout_ms);
   if (!readers.ok()) return readers.status();
 
   const storage::FrameWriterOptions writer_options{options.max_frames_per_transaction, options.max_queued_frames,
                                                    options.wal_truncate_bytes, options.busy_timeout_ms};
-  auto writer = std::make_unique<storage::FrameWriter>(std::move(*connection), std::move(*inserter),
-                                                       std::move(*descriptors), writer_options);
+  auto writer = std::make_unique<storage::FrameWriter>(
+      std::move(*connection), storage::WriterStatements{std::move(*inserter), std::move(*deleter), std::move(*space)},
+      std::move(*descriptors), writer_options);
   spdlog::info("storage: opened {} ({}, schema version {}, synchronous {})", path,
                file->exists ? "existing" : "new", newest, options.sync == SyncMode::kFull ? "FULL" : "NORMAL");
   return std::unique_ptr<Store>(std::make_unique<SqliteStore>(path, std::move(writer), std::move(*readers)));

@@ -115,6 +115,22 @@ struct LoopFilter {
   bool newest_first = false;                                          // descending id: the newest `limit` of them
 };
 
+// Which stored scenes an operator's forget names: a robot's, those captured
+// in [from, until), or a robot's in that range.
+struct SceneSelection {
+  std::optional<RobotId> robot;                                  // any robot when unset
+  double from = -std::numeric_limits<double>::infinity();       // capture_time >= from
+  double until = std::numeric_limits<double>::infinity();       // capture_time < until
+};
+
+// What a deletion removed (DeleteScenes).
+struct ScenesDeleted {
+  std::vector<SceneId> scenes;      // the deleted scenes, in the order asked
+  std::vector<std::int64_t> loops;  // ids of the loops that had one of them as an end
+  std::int64_t rehearsals = 0;      // rehearsed frames that pointed at them
+  std::int64_t descriptor_bytes = 0;  // descriptor file bytes freed for reuse
+};
+
 struct StoreCounts {
   std::int64_t robots = 0;
   std::int64_t scenes = 0;
@@ -126,6 +142,7 @@ struct StoreCounts {
   std::int64_t file_bytes = 0;             // main database file
   std::int64_t wal_bytes = 0;              // the -wal file
   std::int64_t descriptor_file_bytes = 0;  // the -descriptors file (descriptor_file.h)
+  std::int64_t descriptor_free_bytes = 0;  // of which free extents left by deleted scenes, reused first
 };
 
 class Store {
@@ -163,6 +180,18 @@ class Store {
   // The robots with a stored scene, by robot id, at most limit.
   virtual Result<std::vector<RobotSummary>> ListRobots(int limit) = 0;
   virtual Result<StoreCounts> Counts() = 0;
+
+  // Deletes scenes in one transaction (retention, an operator's forget):
+  // each scene with its objects, descriptors (their extents reused by later
+  // frames), thumbnail, rehearsals and every loop either end of which it is;
+  // unknown ids are skipped. Queued behind the frames before it. Frames
+  // decided before the deletion and written after it drop what they say
+  // of the deleted scenes (a loop, a promotion, an assignment of their
+  // objects) as PlaceDatabase::Apply does, instead of being refused.
+  virtual Result<ScenesDeleted> DeleteScenes(std::vector<SceneId> ids) = 0;
+
+  // The ids of the stored scenes a selection names, ascending.
+  virtual Result<std::vector<SceneId>> SelectScenes(const SceneSelection& selection) = 0;
 
   // Blocks until everything queued is committed; later writes still work.
   virtual Status Flush() = 0;

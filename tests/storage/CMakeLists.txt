@@ -10,7 +10,7 @@ target_link_libraries(placerec-store-crash-child PRIVATE placerec_storage)
 target_compile_options(placerec-store-crash-child PRIVATE ${PLACEREC_WARNINGS})
 
 placerec_add_test(storage_test
-  SOURCES schema_test.cc descriptor_file_test.cc sqlite_store_test.cc sqlite_store_writer_test.cc rebuild_test.cc concurrency_test.cc full_disk_test.cc crash_test.cc
+  SOURCES schema_test.cc descriptor_file_test.cc sqlite_store_test.cc sqlite_store_writer_test.cc rebuild_test.cc retention_test.cc concurrency_test.cc full_disk_test.cc crash_test.cc
   LABEL storage
   LIBS placerec_storage_test_support SQLite::SQLite3)
 target_compile_definitions(storage_test PRIVATE

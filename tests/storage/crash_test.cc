@@ -2,7 +2,10 @@
 // pipeline output as fast as it can and is SIGKILLed at random moments,
 // 50 times over one growing database. After each kill the database must
 // open (its integrity_check ok), hold every acknowledged scene complete,
-// hold no incomplete scene, and rebuild an index holding all of them.
+// hold no incomplete scene, and rebuild an index holding all of them. A
+// second run has the child delete its frames a few frames behind (as
+// retention does): then every acknowledged frame whose deletion was not
+// acknowledged is still there, and no row points at a deleted scene.
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -10,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -39,18 +43,19 @@ struct Child {
   int stdout_fd = -1;
 };
 
-Child Spawn(const std::string& fixture, const std::string& target, std::int64_t first_id) {
+Child Spawn(const std::string& fixture, const std::string& target, std::int64_t first_id, int delete_lag) {
   int fds[2];
   if (pipe(fds) != 0) return {};
   const std::string first = std::to_string(first_id);
   const std::string threads = std::to_string(kChildThreads);
+  const std::string lag = std::to_string(delete_lag);
   const pid_t pid = fork();
   if (pid == 0) {
     dup2(fds[1], STDOUT_FILENO);
     close(fds[0]);
     close(fds[1]);
     execl(PLACEREC_STORE_CRASH_CHILD, PLACEREC_STORE_CRASH_CHILD, fixture.c_str(), target.c_str(), first.c_str(),
-          threads.c_str(), static_cast<char*>(nullptr));
+          threads.c_str(), lag.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
   close(fds[1]);
@@ -63,9 +68,16 @@ struct KillPlan {
   std::chrono::milliseconds delay{0};
 };
 
+// What the child acknowledged: frames written, deletions asked and committed.
+struct Acknowledged {
+  std::vector<std::int64_t> written;
+  std::vector<std::int64_t> deleting;
+  std::vector<std::int64_t> deleted;
+};
+
 // Reads the child's output until the planned moment, kills it, then reads
-// what it had written before it died; returns the acknowledged scene ids.
-std::vector<std::int64_t> RunUntilKilled(const Child& child, const KillPlan& plan, int& exit_status) {
+// what it had written before it died.
+Acknowledged RunUntilKilled(const Child& child, const KillPlan& plan, int& exit_status) {
   std::string text;
   char buffer[4096];
   bool open = true;
@@ -93,14 +105,29 @@ std::vector<std::int64_t> RunUntilKilled(const Child& child, const KillPlan& pla
     text.append(buffer, static_cast<std::size_t>(n));
   }
   close(child.stdout_fd);
-  std::vector<std::int64_t> ids;
+  Acknowledged acks;
   std::size_t start = 0;
-  // "ack ID" lines; a torn last line has no newline and is not counted.
+  // "ack ID", "deleting ID" and "del ID" lines; a torn last line has no newline and is not counted.
   for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
     const std::string line = text.substr(start, end - start);
-    if (line.rfind("ack ", 0) == 0) ids.push_back(std::stoll(line.substr(4)));
+    if (line.rfind("ack ", 0) == 0) acks.written.push_back(std::stoll(line.substr(4)));
+    if (line.rfind("deleting ", 0) == 0) acks.deleting.push_back(std::stoll(line.substr(9)));
+    if (line.rfind("del ", 0) == 0) acks.deleted.push_back(std::stoll(line.substr(4)));
   }
-  return ids;
+  return acks;
+}
+
+// PRAGMA foreign_key_check's rows: a row pointing at a deleted scene, loop or robot.
+int ForeignKeyViolations(const std::string& path) {
+  sqlite3* db = nullptr;
+  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* stmt = nullptr;
+  sqlite3_prepare_v2(db, "PRAGMA foreign_key_check", -1, &stmt, nullptr);
+  int rows = 0;
+  while (sqlite3_step(stmt) == SQLITE_ROW) ++rows;
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return rows;
 }
 
 // PRAGMA integrity_check's answer ("ok"); "ok" for a file not created yet.
@@ -134,8 +161,8 @@ std::set<std::int64_t> StoredSceneIds(Store& store) {
   return ids;
 }
 
-TEST(CrashTest, EveryAcknowledgedFrameSurvivesSigkillComplete) {
-  PLACEREC_REQUIRE_DATA();
+// `kills` kills of the child, which deletes its frames `delete_lag` behind (0: never).
+void KillRepeatedly(int kills, int delete_lag) {
   testing::TempDir dir;
   const std::string fixture_path = dir.File("fixture.db");
   const std::string target = dir.File("target.db");
@@ -170,22 +197,29 @@ TEST(CrashTest, EveryAcknowledgedFrameSurvivesSigkillComplete) {
   std::uniform_int_distribution<int> startup_ms(0, 400);
   std::uniform_int_distribution<int> writing_ms(0, 100);
   std::set<std::int64_t> acknowledged;
+  std::set<std::int64_t> deleting;  // asked: gone or not, as the kill fell
+  std::set<std::int64_t> deleted;   // committed: gone
   std::int64_t next_id = 1;
   int kills_after_acks = 0;
-  for (int kill = 0; kill < kKills; ++kill) {
+  for (int kill = 0; kill < kills; ++kill) {
     SCOPED_TRACE("kill " + std::to_string(kill));
-    const Child child = Spawn(fixture_path, target, next_id);
+    const Child child = Spawn(fixture_path, target, next_id, delete_lag);
     ASSERT_GT(child.pid, 0);
     KillPlan plan;
     plan.after_first_ack = kill % 5 != 0;
     plan.delay = std::chrono::milliseconds(plan.after_first_ack ? writing_ms(rng) : startup_ms(rng));
     int status = 0;
-    const std::vector<std::int64_t> acks = RunUntilKilled(child, plan, status);
+    const Acknowledged acks = RunUntilKilled(child, plan, status);
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the child ended by itself, status " << status;
-    acknowledged.insert(acks.begin(), acks.end());
-    if (!acks.empty()) ++kills_after_acks;
+    acknowledged.insert(acks.written.begin(), acks.written.end());
+    deleting.insert(acks.deleting.begin(), acks.deleting.end());
+    deleted.insert(acks.deleted.begin(), acks.deleted.end());
+    if (!acks.written.empty()) ++kills_after_acks;
 
     ASSERT_EQ(IntegrityCheck(target), "ok");
+    if (std::filesystem::exists(target)) {
+      ASSERT_EQ(ForeignKeyViolations(target), 0);
+    }
     std::unique_ptr<Store> store = testing::OpenStore(testing::OptionsAt(target));
     ASSERT_NE(store, nullptr);
     PlaceDatabase rebuilt(PlaceDatabaseOptions{});
@@ -201,14 +235,39 @@ TEST(CrashTest, EveryAcknowledgedFrameSurvivesSigkillComplete) {
       written.robot = scene->robot;
       testing::ExpectSameScene(written, *scene);
     }
-    for (std::int64_t id : acknowledged) ASSERT_TRUE(stored.count(id)) << "acknowledged scene " << id << " is lost";
-    if (!stored.empty()) next_id = *stored.rbegin() + 1;
+    for (std::int64_t id : acknowledged) {
+      if (deleted.count(id)) {
+        ASSERT_FALSE(stored.count(id)) << "scene " << id << " was deleted, acknowledged, and is back";
+      } else if (!deleting.count(id)) {
+        ASSERT_TRUE(stored.count(id)) << "acknowledged scene " << id << " is lost";
+      }
+    }
+    for (const std::int64_t id : stored) next_id = std::max(next_id, id + 1);
+    if (!acknowledged.empty()) next_id = std::max(next_id, *acknowledged.rbegin() + 1);
     if (::testing::Test::HasFailure()) return;
   }
   // The kills landed while frames were being written, not only at start-up.
-  EXPECT_GE(kills_after_acks, kKills * 4 / 5);
-  EXPECT_GT(acknowledged.size(), static_cast<std::size_t>(kKills));
-  RecordProperty("acknowledged_frames", std::to_string(acknowledged.size()));
+  EXPECT_GE(kills_after_acks, kills * 4 / 5);
+  EXPECT_GT(acknowledged.size(), static_cast<std::size_t>(kills));
+  if (delete_lag > 0) {
+    EXPECT_GT(deleted.size(), static_cast<std::size_t>(kills));
+  }
+  ::testing::Test::RecordProperty("acknowledged_frames", std::to_string(acknowledged.size()));
+  ::testing::Test::RecordProperty("acknowledged_deletions", std::to_string(deleted.size()));
+}
+
+TEST(CrashTest, EveryAcknowledgedFrameSurvivesSigkillComplete) {
+  PLACEREC_REQUIRE_DATA();
+  KillRepeatedly(kKills, 0);
+}
+
+// Retention's deletions (a frame deleted six frames after it was written)
+// with the kills: an acknowledged deletion stays done, an acknowledged
+// frame not deleted stays stored, the rebuild (landmarks whose founders
+// went included) succeeds, and no row points at a deleted scene.
+TEST(CrashTest, SigkillDuringDeletionsLosesNoAcknowledgedFrameAndLeavesNoDanglingRow) {
+  PLACEREC_REQUIRE_DATA();
+  KillRepeatedly(20, 6);
 }
 
 }  // namespace

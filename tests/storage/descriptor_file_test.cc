@@ -261,7 +261,7 @@ TEST_F(DescriptorFileTest, AVersion1DatabaseMigratesAndItsBlobsReadBackBesideNew
   {
     Result<storage::Connection> raw = storage::Connection::Open(db(), storage::OpenMode::kReadOnly, 1000);
     ASSERT_TRUE(raw.ok());
-    EXPECT_EQ(*raw->QueryInt("PRAGMA user_version"), 3);
+    EXPECT_EQ(*raw->QueryInt("PRAGMA user_version"), 4);
     EXPECT_EQ(*raw->QueryInt("SELECT count(*) FROM object_features WHERE descriptor_offset IS NULL"), kObjects);
   }
 

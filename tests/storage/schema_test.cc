@@ -177,29 +177,29 @@ TEST_F(SchemaTest, MigrationStepsAboveTheFileVersionRunAllOrNothing) {
       storage::Connection::Open(path(), storage::OpenMode::kReadWriteCreate, 1000);
   ASSERT_TRUE(connection.ok()) << connection.status().ToString();
   std::vector<storage::Migration> steps = storage::Migrations();
-  ASSERT_EQ(Newest(), 3) << "update the step numbers of this test";
-  steps.push_back(storage::Migration{4, "an extra table", {"CREATE TABLE extra (x INTEGER)", "PRAGMA user_version = 4"}});
+  ASSERT_EQ(Newest(), 4) << "update the step numbers of this test";
+  steps.push_back(storage::Migration{5, "an extra table", {"CREATE TABLE extra (x INTEGER)", "PRAGMA user_version = 5"}});
   ASSERT_TRUE(storage::Migrate(*connection, steps).ok());
-  EXPECT_EQ(*connection->QueryInt("PRAGMA user_version"), 4);
+  EXPECT_EQ(*connection->QueryInt("PRAGMA user_version"), 5);
   EXPECT_EQ(*connection->QueryInt("SELECT count(*) FROM extra"), 0);
-  EXPECT_EQ(*connection->QueryInt("SELECT count(*) FROM scenes"), 1);  // versions 1 to 3 did not run again
+  EXPECT_EQ(*connection->QueryInt("SELECT count(*) FROM scenes"), 1);  // versions 1 to 4 did not run again
 
   // Two more steps, the second failing: neither is applied.
-  steps.push_back(storage::Migration{5, "fine", {"CREATE TABLE extra5 (x INTEGER)", "PRAGMA user_version = 5"}});
-  steps.push_back(storage::Migration{6, "fails", {"CREATE TABLE extra (x INTEGER)", "PRAGMA user_version = 6"}});
+  steps.push_back(storage::Migration{6, "fine", {"CREATE TABLE extra6 (x INTEGER)", "PRAGMA user_version = 6"}});
+  steps.push_back(storage::Migration{7, "fails", {"CREATE TABLE extra (x INTEGER)", "PRAGMA user_version = 7"}});
   const Status failed = storage::Migrate(*connection, steps);
   EXPECT_FALSE(failed.ok());
-  EXPECT_NE(failed.message().find("migration to version 6 failed"), std::string::npos) << failed.message();
-  EXPECT_EQ(*connection->QueryInt("PRAGMA user_version"), 4);
-  EXPECT_FALSE(connection->QueryInt("SELECT count(*) FROM extra5").ok());
+  EXPECT_NE(failed.message().find("migration to version 7 failed"), std::string::npos) << failed.message();
+  EXPECT_EQ(*connection->QueryInt("PRAGMA user_version"), 5);
+  EXPECT_FALSE(connection->QueryInt("SELECT count(*) FROM extra6").ok());
 
   // A step that forgets its user_version is caught.
-  steps.resize(5);
-  steps.push_back(storage::Migration{6, "no version", {"CREATE TABLE extra6 (x INTEGER)"}});
+  steps.resize(6);
+  steps.push_back(storage::Migration{7, "no version", {"CREATE TABLE extra7 (x INTEGER)"}});
   EXPECT_EQ(storage::Migrate(*connection, steps).code(), StatusCode::kInternal);
 
   // A build whose newest step is below the file's version refuses it.
-  steps.resize(3);
+  steps.resize(4);
   EXPECT_EQ(storage::Migrate(*connection, steps).code(), StatusCode::kFailedPrecondition);
 }
 

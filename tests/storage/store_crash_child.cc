@@ -1,4 +1,4 @@
-// placerec-store-crash-child FIXTURE TARGET FIRST_ID THREADS
+// placerec-store-crash-child FIXTURE TARGET FIRST_ID THREADS [DELETE_LAG]
 //
 // The process that crash_test.cc kills. It reads the scenes of FIXTURE (a
 // placerec database holding pipeline output of the shared photos), opens
@@ -7,13 +7,18 @@
 // (flushed) once WriteFrame has returned (the store's log shares stdout). Scene i is fixture
 // scene i mod N with id i. Each thread's frame after its first promotes an
 // object of its previous frame, joins its landmark and closes a loop to it,
-// so every kind of row is being written when the kill comes.
+// so every kind of row is being written when the kill comes. With
+// DELETE_LAG, each thread also deletes (Store::DeleteScenes) its own frame
+// written DELETE_LAG frames before, after each frame, printing "deleting
+// ID" before and "del ID" once the deletion has committed: kills land
+// inside deletions too.
 #include <sys/prctl.h>
 
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -51,7 +56,8 @@ Decision CrashFrame(const StoredScene& fixture, SceneId id, const RobotId& robot
   return d;
 }
 
-int Run(const std::string& fixture_path, const std::string& target_path, std::int64_t first_id, int threads) {
+int Run(const std::string& fixture_path, const std::string& target_path, std::int64_t first_id, int threads,
+        int delete_lag) {
   std::vector<StoredScene> fixture;
   {
     SqliteStoreOptions options;
@@ -85,6 +91,7 @@ int Run(const std::string& fixture_path, const std::string& target_path, std::in
       RobotId robot{"crash-"};
       robot.value += std::to_string(t);
       std::optional<StoredScene> previous;
+      std::deque<SceneId> written_ids;
       for (;;) {
         const SceneId id{next_id.fetch_add(1)};
         Decision d = CrashFrame(fixture[static_cast<std::size_t>(id.value) % fixture.size()], id, robot, previous);
@@ -101,6 +108,23 @@ int Run(const std::string& fixture_path, const std::string& target_path, std::in
           std::fflush(stdout);
         }
         previous = std::move(scene);
+        written_ids.push_back(id);
+        if (delete_lag <= 0 || static_cast<int>(written_ids.size()) <= delete_lag) continue;
+        const SceneId old = written_ids.front();
+        written_ids.pop_front();
+        {
+          std::lock_guard lock(out);
+          std::printf("deleting %lld\n", static_cast<long long>(old.value));
+          std::fflush(stdout);
+        }
+        Result<ScenesDeleted> deleted = (*store)->DeleteScenes({old});
+        if (!deleted.ok() || deleted->scenes.size() != 1) {
+          std::fprintf(stderr, "crash child: deleting scene %lld failed\n", static_cast<long long>(old.value));
+          std::_Exit(3);
+        }
+        std::lock_guard lock(out);
+        std::printf("del %lld\n", static_cast<long long>(old.value));
+        std::fflush(stdout);
       }
     });
   }
@@ -112,10 +136,10 @@ int Run(const std::string& fixture_path, const std::string& target_path, std::in
 }  // namespace placerec
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: %s FIXTURE TARGET FIRST_ID THREADS\n", argv[0]);
+  if (argc != 5 && argc != 6) {
+    std::fprintf(stderr, "usage: %s FIXTURE TARGET FIRST_ID THREADS [DELETE_LAG]\n", argv[0]);
     return 2;
   }
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the test that runs it
-  return placerec::Run(argv[1], argv[2], std::atoll(argv[3]), std::atoi(argv[4]));
+  return placerec::Run(argv[1], argv[2], std::atoll(argv[3]), std::atoi(argv[4]), argc == 6 ? std::atoi(argv[5]) : 0);
 }
