@@ -47,6 +47,7 @@ add_executable(placerec
   loops_command.cc
   stats_command.cc
   scene_command.cc
+  forget_command.cc
   show_loop_command.cc
   loop_drawing.cc
   health_command.cc

@@ -21,6 +21,7 @@ void AddQueryCommand(CLI::App& app, int& exit_code);
 void AddLoopsCommand(CLI::App& app, int& exit_code);
 void AddStatsCommand(CLI::App& app, int& exit_code);
 void AddSceneCommand(CLI::App& app, int& exit_code);
+void AddForgetCommand(CLI::App& app, int& exit_code);
 void AddShowLoopCommand(CLI::App& app, int& exit_code);
 void AddHealthCommand(CLI::App& app, int& exit_code);
 

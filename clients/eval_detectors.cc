@@ -66,6 +66,7 @@ class OursDetector : public Detector {
     run_.decide_ms.push_back(MsSince(start));
     if (!decision.ok()) return FrameError(frame, decision.status());
     database_.Apply(*decision);
+    database_.Remove(database_.SelectEvictions());  // --max-scenes/--max-index-bytes, as the server enforces them
     if (decision->rehearsal) {
       frames_.AddRehearsed(decision->rehearsal->into, frame.index);
     } else {

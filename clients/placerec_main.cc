@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   placerec::cli::AddLoopsCommand(app, exit_code);
   placerec::cli::AddStatsCommand(app, exit_code);
   placerec::cli::AddSceneCommand(app, exit_code);
+  placerec::cli::AddForgetCommand(app, exit_code);
   placerec::cli::AddShowLoopCommand(app, exit_code);
   placerec::cli::AddHealthCommand(app, exit_code);
   try {

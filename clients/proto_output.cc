@@ -128,6 +128,13 @@ void WriteStats(JsonWriter& json, const placerec::v1::GetStatsResponse& stats) {
   json.Key("worker_threads").Integer(stats.worker_threads());
   json.Key("limits");
   WriteLimits(json, stats.limits());
+  const placerec::v1::Retention& r = stats.retention();
+  json.Key("retention").BeginObject();
+  json.Key("max_scenes").Integer(r.max_scenes()).Key("max_index_bytes").Integer(r.max_index_bytes());
+  json.Key("evicted_scenes").Integer(r.evicted_scenes()).Key("evictions").Integer(r.evictions());
+  json.Key("forgotten_scenes").Integer(r.forgotten_scenes()).Key("deleted_loops").Integer(r.deleted_loops());
+  json.Key("descriptor_free_bytes").Integer(r.descriptor_free_bytes());
+  json.EndObject();
   json.Key("version").String(stats.version());
   json.EndObject();
 }

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <string>
 
 #include "clients/commands.h"
 #include "clients/grpc_client.h"
@@ -31,6 +32,14 @@ void PrintText(const std::string& address, const placerec::v1::GetStatsResponse&
   std::printf("  descriptors     %10lld\n", static_cast<long long>(s.descriptors()));
   std::printf("  index memory    %10.1f MB\n", static_cast<double>(s.index_memory_bytes()) / 1e6);
   std::printf("  database        %10.1f MB\n", static_cast<double>(s.database_bytes()) / 1e6);
+  const placerec::v1::Retention& r = s.retention();
+  const std::string max_scenes = r.max_scenes() > 0 ? std::to_string(r.max_scenes()) : "no limit";
+  const std::string max_bytes = r.max_index_bytes() > 0 ? std::to_string(r.max_index_bytes() / 1000000) + " MB" : "no limit";
+  std::printf("  retention: scenes %s, index %s; evicted %lld scenes in %lld batches, forgotten %lld, loops deleted "
+              "%lld\n",
+              max_scenes.c_str(), max_bytes.c_str(), static_cast<long long>(r.evicted_scenes()),
+              static_cast<long long>(r.evictions()), static_cast<long long>(r.forgotten_scenes()),
+              static_cast<long long>(r.deleted_loops()));
   std::printf("  limits: message %lld bytes, image side %d px, %lld pixels\n",
               static_cast<long long>(s.limits().max_message_bytes()), s.limits().max_image_side(),
               static_cast<long long>(s.limits().max_image_pixels()));

@@ -120,6 +120,7 @@ bool RoleMayCall(Role role, Rpc rpc) {
     case Rpc::kWatchLoops:
     case Rpc::kGetScene:
     case Rpc::kGetStats:
+    case Rpc::kForgetScenes:
       return role == Role::kOperator;
   }
   return false;
@@ -167,6 +168,7 @@ const char* RpcName(Rpc rpc) {
     case Rpc::kWatchLoops: return "WatchLoops";
     case Rpc::kGetScene: return "GetScene";
     case Rpc::kGetStats: return "GetStats";
+    case Rpc::kForgetScenes: return "ForgetScenes";
   }
   return "unknown RPC";
 }
@@ -176,7 +178,7 @@ std::optional<Rpc> RpcOfPath(std::string_view path) {
   if (path.substr(0, kService.size()) != kService) return std::nullopt;
   const std::string_view method = path.substr(kService.size());
   for (const Rpc rpc : {Rpc::kSubmitImage, Rpc::kStreamFrames, Rpc::kQueryPlace, Rpc::kListLoops, Rpc::kWatchLoops,
-                        Rpc::kGetScene, Rpc::kGetStats}) {
+                        Rpc::kGetScene, Rpc::kGetStats, Rpc::kForgetScenes}) {
     if (method == RpcName(rpc)) return rpc;
   }
   return std::nullopt;

@@ -49,7 +49,7 @@ namespace placerec::server {
 enum class Role { kRobot, kOperator };
 
 // The RPCs of placerec.v1.PlaceRecognition, for the role table.
-enum class Rpc { kSubmitImage, kStreamFrames, kQueryPlace, kListLoops, kWatchLoops, kGetScene, kGetStats };
+enum class Rpc { kSubmitImage, kStreamFrames, kQueryPlace, kListLoops, kWatchLoops, kGetScene, kGetStats, kForgetScenes };
 
 // "SubmitImage", ... as in the proto.
 const char* RpcName(Rpc rpc);

@@ -129,6 +129,29 @@ void ToProto(const ServerStats& stats, v1::GetStatsResponse* out) {
   out->set_uptime_s(stats.uptime_s);
   out->set_queued_frames(stats.frames_in_flight);
   out->set_worker_threads(stats.worker_threads);
+  v1::Retention* retention = out->mutable_retention();
+  retention->set_max_scenes(static_cast<std::int64_t>(stats.limits.max_scenes));
+  retention->set_max_index_bytes(static_cast<std::int64_t>(stats.limits.max_index_bytes));
+  retention->set_evicted_scenes(stats.retention.evicted_scenes);
+  retention->set_evictions(stats.retention.evictions);
+  retention->set_forgotten_scenes(stats.retention.forgotten_scenes);
+  retention->set_deleted_loops(stats.retention.deleted_loops);
+  retention->set_descriptor_free_bytes(stats.counts.descriptor_free_bytes);
+}
+
+SceneSelection ToSceneSelection(const v1::ForgetScenesRequest& request) {
+  SceneSelection selection;
+  if (!request.robot_id().empty()) selection.robot = RobotId{request.robot_id()};
+  if (request.has_from_capture_time_us()) selection.from = ToSeconds(request.from_capture_time_us());
+  if (request.has_until_capture_time_us()) selection.until = ToSeconds(request.until_capture_time_us());
+  return selection;
+}
+
+void ToProto(const ScenesDeleted& deleted, v1::ForgetScenesResponse* out) {
+  out->set_scenes(static_cast<std::int64_t>(deleted.scenes.size()));
+  out->set_loops(static_cast<std::int64_t>(deleted.loops.size()));
+  out->set_rehearsed_frames(deleted.rehearsals);
+  out->set_descriptor_bytes(deleted.descriptor_bytes);
 }
 
 LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id) {

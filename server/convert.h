@@ -33,6 +33,8 @@ void ToProto(const QueryOutcome& outcome, v1::QueryPlaceResponse* out);
 void ToProto(const SceneDetails& scene, bool include_thumbnail, v1::GetSceneResponse* out);
 // The figures only; the limits and the version are the handler's.
 void ToProto(const ServerStats& stats, v1::GetStatsResponse* out);
+SceneSelection ToSceneSelection(const v1::ForgetScenesRequest& request);  // validated first
+void ToProto(const ScenesDeleted& deleted, v1::ForgetScenesResponse* out);
 
 // A ListLoops request as a store filter (after_id from the page token).
 LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_id);

@@ -130,9 +130,15 @@ int Serve(const ServerOptions& options) {
   }
   const MemoryTrimmer trimmer(std::chrono::milliseconds(static_cast<int>(options.trim_interval_s * 1000.0)));
   LoopFeed feed;
+  SceneRetention retention(database, **store);
+  // After each stored frame: its loops to the watchers, then retention's
+  // limits (an eviction batch, when one is due, before the robot's answer).
   FrameProcessor processor(ProcessorOptions(options), database, **store,
-                           [&feed](const std::vector<LoopRecord>& loops) { feed.Publish(loops); });
-  ServiceContext context{processor, database, **store, feed, metrics, *authorizer,
+                           [&feed, &retention](const std::vector<LoopRecord>& loops) {
+                             feed.Publish(loops);
+                             (void)retention.Enforce();  // logs its own failure; the frame is stored either way
+                           });
+  ServiceContext context{processor, database, **store, retention, feed, metrics, *authorizer,
                          RequestLimits{options.pipeline.limits, options.max_future_skew_s},
                          options.stream_window, options.watch_buffer, options.max_message_bytes};
   PlaceRecognitionService service(context);

@@ -43,7 +43,11 @@ Metrics::Metrics()
       index_(prometheus::BuildGauge()
                  .Name("placerec_index")
                  .Help("What the in-memory index holds, by kind")
-                 .Register(*registry_)) {}
+                 .Register(*registry_)),
+      retention_(prometheus::BuildGauge()
+                     .Name("placerec_retention")
+                     .Help("Retention's limits (0: none) and the scenes evicted and forgotten since the start, by kind")
+                     .Register(*registry_)) {}
 
 Metrics::~Metrics() = default;
 
@@ -93,6 +97,15 @@ void Metrics::RecordIndex(const PlaceDatabaseStats& s) {
   index_.Add({{"kind", "descriptors"}}).Set(static_cast<double>(s.descriptors));
   index_.Add({{"kind", "landmarks"}}).Set(static_cast<double>(s.landmarks));
   index_.Add({{"kind", "memory_bytes"}}).Set(static_cast<double>(s.memory_bytes));
+}
+
+void Metrics::RecordRetention(const RetentionOptions& limits, const SceneRetention::Counts& counts) {
+  retention_.Add({{"kind", "max_scenes"}}).Set(static_cast<double>(limits.max_scenes));
+  retention_.Add({{"kind", "max_index_bytes"}}).Set(static_cast<double>(limits.max_index_bytes));
+  retention_.Add({{"kind", "evicted_scenes"}}).Set(static_cast<double>(counts.evicted_scenes));
+  retention_.Add({{"kind", "evictions"}}).Set(static_cast<double>(counts.evictions));
+  retention_.Add({{"kind", "forgotten_scenes"}}).Set(static_cast<double>(counts.forgotten_scenes));
+  retention_.Add({{"kind", "deleted_loops"}}).Set(static_cast<double>(counts.deleted_loops));
 }
 
 }  // namespace placerec::server

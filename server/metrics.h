@@ -24,6 +24,7 @@
 #include "core/places/place_database.h"
 #include "core/status.h"
 #include "server/frame_processor.h"
+#include "storage/retention.h"
 
 namespace placerec::server {
 
@@ -43,6 +44,7 @@ class Metrics {
   void RecordFrame(const FrameTimings& timings);
   void RecordQueueDepth(int in_flight);
   void RecordIndex(const PlaceDatabaseStats& stats);
+  void RecordRetention(const RetentionOptions& limits, const SceneRetention::Counts& counts);
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
@@ -53,6 +55,7 @@ class Metrics {
   prometheus::Histogram& commit_seconds_;
   prometheus::Gauge& queue_depth_;
   prometheus::Family<prometheus::Gauge>& index_;
+  prometheus::Family<prometheus::Gauge>& retention_;
 };
 
 }  // namespace placerec::server

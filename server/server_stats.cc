@@ -12,6 +12,9 @@ Result<ServerStats> ReadServerStats(ServiceContext& context) {
   stats.uptime_s = std::chrono::duration<double>(Clock::now() - context.started).count();
   stats.frames_in_flight = context.processor.in_flight();
   stats.worker_threads = context.processor.worker_threads();
+  stats.limits = context.database.options().retention;
+  stats.retention = context.retention.counts();
+  context.metrics.RecordRetention(stats.limits, stats.retention);
   return stats;
 }
 

@@ -9,6 +9,7 @@
 #include "core/places/place_database.h"
 #include "core/status.h"
 #include "server/service_context.h"
+#include "storage/retention.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -19,6 +20,8 @@ struct ServerStats {
   double uptime_s = 0.0;       // since the service started
   int frames_in_flight = 0;    // frames and queries admitted and not answered
   int worker_threads = 0;      // pipelines running at once
+  RetentionOptions limits;     // --max-scenes, --max-index-bytes
+  SceneRetention::Counts retention;  // evictions and forgets since the start
 
   // The database file, its -wal and its -descriptors file.
   std::int64_t database_bytes() const {

@@ -209,4 +209,19 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServer
   return reactor;
 }
 
+grpc::ServerUnaryReactor* PlaceRecognitionService::ForgetScenes(grpc::CallbackServerContext* call,
+                                                                const v1::ForgetScenesRequest* request,
+                                                                v1::ForgetScenesResponse* response) {
+  const Clock::time_point start = Clock::now();
+  if (Status s = context_.authorizer.Authorize(*call, Rpc::kForgetScenes); !s.ok()) {
+    return Reject(context_, call, "ForgetScenes", start, s);
+  }
+  if (Status s = ValidateForgetScenes(*request); !s.ok()) return Reject(context_, call, "ForgetScenes", start, s);
+  const Result<ScenesDeleted> deleted = context_.retention.Forget(ToSceneSelection(*request));
+  if (deleted.ok()) ToProto(*deleted, response);
+  grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
+  FinishUnary(context_, reactor, "ForgetScenes", start, ToGrpcStatus(deleted.status()));
+  return reactor;
+}
+
 }  // namespace placerec::server

@@ -29,6 +29,8 @@ class PlaceRecognitionService final : public v1::PlaceRecognition::CallbackServi
                                      v1::GetSceneResponse* response) override;
   grpc::ServerUnaryReactor* GetStats(grpc::CallbackServerContext* call, const v1::GetStatsRequest* request,
                                      v1::GetStatsResponse* response) override;
+  grpc::ServerUnaryReactor* ForgetScenes(grpc::CallbackServerContext* call, const v1::ForgetScenesRequest* request,
+                                         v1::ForgetScenesResponse* response) override;
 
  private:
   ServiceContext& context_;

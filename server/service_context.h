@@ -12,6 +12,7 @@
 #include "server/loop_feed.h"
 #include "server/metrics.h"
 #include "server/validation.h"
+#include "storage/retention.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -20,6 +21,7 @@ struct ServiceContext {
   FrameProcessor& processor;
   PlaceDatabase& database;
   Store& store;
+  SceneRetention& retention;  // retention's limits and operators' forgets
   LoopFeed& feed;
   Metrics& metrics;
   const TokenAuthorizer& authorizer;  // who may call what; off without --tokens

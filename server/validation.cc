@@ -111,4 +111,22 @@ Status ValidateGetScene(const v1::GetSceneRequest& request) {
   return Status::Ok();
 }
 
+Status ValidateForgetScenes(const v1::ForgetScenesRequest& request) {
+  if (!request.robot_id().empty()) {
+    if (Status s = ValidateRobotId(request.robot_id()); !s.ok()) return s;
+  }
+  if ((request.has_from_capture_time_us() && request.from_capture_time_us() < 0) ||
+      (request.has_until_capture_time_us() && request.until_capture_time_us() < 0)) {
+    return InvalidArgumentError("from_capture_time_us/until_capture_time_us are negative");
+  }
+  if (request.has_from_capture_time_us() && request.has_until_capture_time_us() &&
+      request.until_capture_time_us() <= request.from_capture_time_us()) {
+    return InvalidArgumentError("until_capture_time_us must be after from_capture_time_us");
+  }
+  if (request.robot_id().empty() && !request.has_from_capture_time_us() && !request.has_until_capture_time_us()) {
+    return InvalidArgumentError("the request names every scene: give a robot_id, a capture time range or both");
+  }
+  return Status::Ok();
+}
+
 }  // namespace placerec::server

@@ -41,5 +41,7 @@ Result<std::int64_t> ParsePageToken(std::string_view token);
 
 Status ValidateWatchLoops(const v1::WatchLoopsRequest& request);
 Status ValidateGetScene(const v1::GetSceneRequest& request);
+// A robot, a capture time range (until after from), or both: never every scene.
+Status ValidateForgetScenes(const v1::ForgetScenesRequest& request);
 
 }  // namespace placerec::server

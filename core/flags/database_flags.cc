@@ -82,6 +82,23 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "rehearsal: fewest correspondences with the scene, as a share of the larger one's stored "
                      "descriptors")
       ->capture_default_str();
+  command.add_option("--max-scenes", o.retention.max_scenes,
+                     "retention: stored scenes at most; past it the lightest of the least recently matched are "
+                     "evicted (0: no limit)")
+      ->capture_default_str();
+  command.add_option("--max-index-bytes", o.retention.max_index_bytes,
+                     "retention: bytes of in-memory index at most, e.g. 8GB (0: no limit)")
+      ->transform(CLI::AsSizeValue(false))
+      ->capture_default_str();
+  command.add_option("--retention-pool", o.retention.pool,
+                     "retention: the least recently matched scenes among which the lightest is evicted first")
+      ->capture_default_str();
+  command.add_option("--retention-slack", o.retention.slack,
+                     "retention: past a limit, evict down to this share below it (batches of evictions)")
+      ->capture_default_str();
+  command.add_option("--loop-protection", o.retention.loop_protection_s,
+                     "retention: seconds of capture time for which a loop keeps both its scenes")
+      ->capture_default_str();
 }
 
 Status DatabaseFlags::Resolve() {

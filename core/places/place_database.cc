@@ -81,6 +81,7 @@ Status PlaceDatabaseOptions::Validate() const {
   if (!(rehearsal.min_overlap > 0.0 && rehearsal.min_overlap <= 1.0)) {
     return InvalidArgumentError("rehearsal min_overlap must be in (0, 1]");
   }
+  if (Status s = retention.Validate(); !s.ok()) return s;
   return Status::Ok();
 }
 

@@ -137,9 +137,14 @@ struct RetentionOptions {
   // seen often outlives one seen once, among the oldest; 1 would be oldest
   // first whatever the weight.
   int pool = 64;
+  // Past a limit, evict down to this share below it, so that evictions come
+  // in batches (one storage transaction each) rather than one every frame:
+  // 1% of 100,000 scenes is one deletion every 1,000 frames.
+  double slack = 0.01;
   double loop_protection_s = 3600.0;  // a loop found within the last hour keeps both its scenes
 
   bool enabled() const { return max_scenes > 0 || max_index_bytes > 0; }
+  Status Validate() const;
 };
 
 struct PlaceDatabaseOptions {

@@ -15,7 +15,19 @@ namespace {
 constexpr std::size_t kLandmarkBytes = 256;
 constexpr std::size_t kIndexObjectBytes = 48;  // a landmark_of_ node
 
+// Below `limit` by the slack, once it is passed.
+std::size_t Target(std::size_t limit, double slack) {
+  return limit - static_cast<std::size_t>(static_cast<double>(limit) * slack);
+}
+
 }  // namespace
+
+Status RetentionOptions::Validate() const {
+  if (pool < 1) return InvalidArgumentError("retention pool must be >= 1");
+  if (!(slack >= 0.0 && slack < 0.5)) return InvalidArgumentError("retention slack must be in [0, 0.5)");
+  if (!(loop_protection_s >= 0.0)) return InvalidArgumentError("retention loop_protection_s must be >= 0");
+  return Status::Ok();
+}
 
 std::size_t PlaceDatabase::SceneBytes(const StoredScene& scene) {
   std::size_t bytes = sizeof(SceneEntry) + 64;
@@ -70,9 +82,14 @@ std::vector<SceneId> PlaceDatabase::SelectEvictions() const {
   std::shared_lock lock(mutex_);
   std::size_t scenes = scenes_.size();
   std::size_t bytes = scene_bytes_ + landmarks_.size() * kLandmarkBytes + landmark_of_.size() * kIndexObjectBytes;
+  if (!((limits.max_scenes > 0 && scenes > limits.max_scenes) ||
+        (limits.max_index_bytes > 0 && bytes > limits.max_index_bytes))) {
+    return victims;
+  }
+  const std::size_t scene_target = Target(limits.max_scenes, limits.slack);
+  const std::size_t byte_target = Target(limits.max_index_bytes, limits.slack);
   const auto over = [&] {
-    return (limits.max_scenes > 0 && scenes > limits.max_scenes) ||
-           (limits.max_index_bytes > 0 && bytes > limits.max_index_bytes);
+    return (limits.max_scenes > 0 && scenes > scene_target) || (limits.max_index_bytes > 0 && bytes > byte_target);
   };
   // The pool: the least recently matched evictable scenes, in that order.
   std::vector<const SceneEntry*> pool;

@@ -8,6 +8,7 @@ placerec_add_test(service_test SOURCES service_test.cc LABEL server
   LIBS placerec_server_test_support placerec_segmentation placerec_places)
 placerec_add_test(restart_test SOURCES restart_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(rehearsal_test SOURCES rehearsal_test.cc LABEL server LIBS placerec_server_test_support)
+placerec_add_test(retention_test SOURCES retention_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(bad_input_test SOURCES bad_input_test.cc LABEL server LIBS placerec_server_test_support)
 placerec_add_test(overload_test SOURCES overload_test.cc LABEL server LIBS placerec_server_test_support)
 # Issue 17: hostile and careless clients, bounded (ctest -L abuse; a few seconds each).
@@ -15,7 +16,7 @@ placerec_add_test(frame_cost_test SOURCES frame_cost_test.cc LABEL abuse LIBS pl
 placerec_add_test(robot_caps_test SOURCES robot_caps_test.cc LABEL abuse LIBS placerec_server_test_support)
 placerec_add_test(connection_abuse_test SOURCES connection_abuse_test.cc LABEL abuse LIBS placerec_server_test_support)
 target_compile_definitions(connection_abuse_test PRIVATE PLACEREC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-foreach(t service_test restart_test bad_input_test overload_test frame_cost_test robot_caps_test connection_abuse_test)
+foreach(t service_test restart_test rehearsal_test retention_test bad_input_test overload_test frame_cost_test robot_caps_test connection_abuse_test)
   add_dependencies(${t} placerec-server)
 endforeach()
 

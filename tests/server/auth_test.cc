@@ -25,7 +25,7 @@ constexpr char kTokenFile[] =
     "operator-token-0123456789 night-shift operator\n";
 
 constexpr Rpc kAllRpcs[] = {Rpc::kSubmitImage, Rpc::kStreamFrames, Rpc::kQueryPlace, Rpc::kListLoops,
-                            Rpc::kWatchLoops,  Rpc::kGetScene,     Rpc::kGetStats};
+                            Rpc::kWatchLoops,  Rpc::kGetScene,     Rpc::kGetStats,   Rpc::kForgetScenes};
 
 TokenAuthorizer FleetAuthorizer() {
   Result<std::vector<TokenGrant>> grants = ParseTokenFile(kTokenFile);
@@ -191,7 +191,7 @@ TEST(TokenAuthorizerTest, EachRoleCallsExactlyTheRpcsOfTheTable) {
   const std::map<Rpc, std::pair<bool, bool>> robot_and_operator_may = {
       {Rpc::kSubmitImage, {true, false}}, {Rpc::kStreamFrames, {true, false}}, {Rpc::kQueryPlace, {true, true}},
       {Rpc::kListLoops, {false, true}},   {Rpc::kWatchLoops, {false, true}},   {Rpc::kGetScene, {false, true}},
-      {Rpc::kGetStats, {false, true}}};
+      {Rpc::kGetStats, {false, true}},   {Rpc::kForgetScenes, {false, true}}};
   for (const auto& [rpc, may] : robot_and_operator_may) {
     const Status robot = AuthorizeWith(authorizer, std::string("Bearer ") + kAlphaToken, rpc);
     const Status op = AuthorizeWith(authorizer, std::string("Bearer ") + kOperatorToken, rpc);

@@ -33,7 +33,7 @@ constexpr char kTokensFile[] =
     "operator-token-8b24d6e05a17 night-shift operator\n";
 
 constexpr Rpc kAllRpcs[] = {Rpc::kSubmitImage, Rpc::kStreamFrames, Rpc::kQueryPlace, Rpc::kListLoops,
-                            Rpc::kWatchLoops,  Rpc::kGetScene,     Rpc::kGetStats};
+                            Rpc::kWatchLoops,  Rpc::kGetScene,     Rpc::kGetStats,   Rpc::kForgetScenes};
 
 void WriteText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
@@ -147,6 +147,12 @@ grpc::Status CallAs(v1::PlaceRecognition::Stub& stub, Rpc rpc, const std::string
     case Rpc::kGetStats: {
       v1::GetStatsResponse response;
       return stub.GetStats(context.get(), v1::GetStatsRequest(), &response);
+    }
+    case Rpc::kForgetScenes: {
+      v1::ForgetScenesRequest request;
+      request.set_robot_id("nobody");  // a robot with no scene: nothing is deleted
+      v1::ForgetScenesResponse response;
+      return stub.ForgetScenes(context.get(), request, &response);
     }
   }
   return grpc::Status(grpc::StatusCode::INTERNAL, "unknown rpc");
