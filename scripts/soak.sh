@@ -10,13 +10,20 @@
 # the samples against the first fifth), the descriptor or thread
 # count changes, the -wal file exceeds its bound, or any answer other than
 # OK / RESOURCE_EXHAUSTED comes back.
-#   bash scripts/soak.sh [SECONDS] [ROBOTS]          (CI runs 60 s)
-#   SAMPLES_OUT=FILE ...   also keep the samples (time, RSS kB, fds, threads, -wal bytes, index kB)
+# With MAX_SCENES=N the server runs with --max-scenes N (below what the run
+# stores, so retention evicts all along): then the index is bounded too, and
+# the whole resident memory and the database files (the database and its
+# -descriptors file) must stay flat after warm-up (< 5% growth, the same
+# trend measure, warm-up the first half), not only the memory beside the index.
+#   bash scripts/soak.sh [SECONDS] [ROBOTS]          (CI runs 60 s, and 240 s with MAX_SCENES=40)
+#   MAX_SCENES=N ...       the bounded mode above
+#   SAMPLES_OUT=FILE ...   also keep the samples (time, RSS kB, fds, threads, -wal bytes, index kB, database kB)
 # Needs a build (scripts/build.sh) and the shared data ($PLACEREC_DATA).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 duration="${1:-600}"
 robots="${2:-4}"
+max_scenes="${MAX_SCENES:-0}"
 bin=build/bin
 data="${PLACEREC_DATA:-$(cd .. && pwd)/shared/data}"
 sequence="$data/strecha-768/tour/sequence.txt"
@@ -25,7 +32,7 @@ work="$(mktemp -d)"
 trap 'kill "$server_pid" 2>/dev/null || true; rm -rf "$work"' EXIT
 
 "$bin/placerec-server" --db "$work/soak.db" --listen 127.0.0.1:0 --port-file "$work/port" --insecure \
-  --metrics-listen "" --log-level warn 2>"$work/server.log" &
+  --metrics-listen "" --log-level warn --max-scenes "$max_scenes" 2>"$work/server.log" &
 server_pid=$!
 for _ in $(seq 1 600); do [ -s "$work/port" ] && break; sleep 0.1; done
 address="$(cat "$work/port")"
@@ -40,14 +47,15 @@ rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.ar
 echo "soak: capacity ${capacity} frames/s; ${duration} s at 70% (${rate} frames/s per robot, ${robots} robots)"
 
 sample() {
-  local rss fds threads wal index
+  local rss fds threads wal index files
   index=$("$bin/placerec" stats --server "$address" --json |
           python3 -c "import json,sys; print(json.load(sys.stdin)['index_memory_bytes'] // 1024)")
   rss=$(awk '/VmRSS/ {print $2}' "/proc/$server_pid/status")
   threads=$(awk '/Threads/ {print $2}' "/proc/$server_pid/status")
   fds=$(ls "/proc/$server_pid/fd" | wc -l)
   wal=$(stat -c %s "$work/soak.db-wal" 2>/dev/null || echo 0)
-  echo "$(date +%s) $rss $fds $threads $wal $index"
+  files=$(( ($(stat -c %s "$work/soak.db") + $(stat -c %s "$work/soak.db-descriptors")) / 1024 ))
+  echo "$(date +%s) $rss $fds $threads $wal $index $files"
 }
 "$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --rate "$rate" \
   --duration "$duration" --json >"$work/soak.json" &
@@ -57,19 +65,26 @@ wait "$load_pid"
 sample >>"$work/samples.txt"
 
 if [ -n "${SAMPLES_OUT:-}" ]; then cp "$work/samples.txt" "$SAMPLES_OUT"; fi
-python3 - "$work/samples.txt" "$work/soak.json" <<'PY'
+python3 - "$work/samples.txt" "$work/soak.json" "$max_scenes" <<'PY'
 import json, sys
 rows = [list(map(int, l.split())) for l in open(sys.argv[1]) if l.strip()]
 load = json.load(open(sys.argv[2]))
-warm = rows[len(rows) // 5:]
+bounded = int(sys.argv[3]) > 0
+# Warm-up: the first fifth; with the index bounded, the first half (the
+# descriptor file's free extents settle over the first few hundred evictions).
+warm = rows[len(rows) // 2:] if bounded else rows[len(rows) // 5:]
 rss0, rss1 = warm[0][1], warm[-1][1]
 rest = [r[1] - r[5] for r in warm]  # resident kB not held by the index
 # Growth as a trend: the mean over the last fifth of the samples after
 # warm-up against the mean over the first fifth, so that the frames in
 # flight at one sample (a few MB up or down) do not read as a leak.
 fifth = max(1, len(rest) // 5)
-rest_early, rest_late = sum(rest[:fifth]) / fifth, sum(rest[-fifth:]) / fifth
-growth = (rest_late - rest_early) / rest_early * 100
+def trend(values):
+    early, late = sum(values[:fifth]) / fifth, sum(values[-fifth:]) / fifth
+    return early, late, (late - early) / early * 100
+rest_early, rest_late, growth = trend(rest)
+rss_early, rss_late, rss_growth = trend([r[1] for r in warm])
+files_early, files_late, files_growth = trend([r[6] for r in warm])
 fds = {r[2] for r in warm}
 threads = {r[3] for r in warm}
 wal_max = max(r[4] for r in rows)
@@ -83,6 +98,9 @@ print(f"soak: resident memory after warm-up {rss0} kB -> {rss1} kB ({(rss1 - rss
 print(f"soak: resident memory minus the index {rest_early:.0f} kB -> {rest_late:.0f} kB ({growth:+.2f}%; "
       f"range {min(rest)}-{max(rest)} kB)")
 print(f"soak: file descriptors {sorted(fds)}, threads {sorted(threads)}, -wal max {wal_max / 1e6:.1f} MB")
+if bounded:
+    print(f"soak: --max-scenes {sys.argv[3]}: resident memory {rss_early:.0f} kB -> {rss_late:.0f} kB "
+          f"({rss_growth:+.2f}%), database files {files_early:.0f} kB -> {files_late:.0f} kB ({files_growth:+.2f}%)")
 print(f"soak: answers by status {codes}")
 failed = []
 if growth >= 5: failed.append("resident memory beside the index grew by 5% or more")
@@ -90,6 +108,8 @@ if max(fds) - min(fds) > 2: failed.append("file descriptors not flat")
 if max(threads) - min(threads) > 2: failed.append("threads not flat")
 if wal_max > 80 << 20: failed.append("-wal file over 80 MB")
 if bad: failed.append(f"unexpected answers {bad}")
+if bounded and rss_growth >= 5: failed.append("resident memory grew by 5% or more with the index bounded")
+if bounded and files_growth >= 5: failed.append("database files grew by 5% or more with the index bounded")
 if failed:
     print("soak: FAILED: " + "; ".join(failed)); sys.exit(1)
 print("soak: passed")

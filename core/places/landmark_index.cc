@@ -79,35 +79,34 @@ void LandmarkIndex::AddSorted(Landmark& landmark, const ObjectKey& member) {
   if (pos == landmark.scenes.end() || *pos != member.scene) landmark.scenes.insert(pos, member.scene);
 }
 
-void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object) {
-  if (const auto it = slot_of_.find(id); it != slot_of_.end()) {
-    Landmark& landmark = landmarks_[it->second];
-    AddSorted(landmark, id);
-    if (landmark.representative != id) {  // filed anew after its founder was forgotten: the founder is back
-      Unfile(it->second);
-      File(it->second, id, object);
-    }
-    return;
-  }
+void LandmarkIndex::FileNew(const LandmarkId& id, const ObjectKey& member, const StoredObject& object) {
   const std::uint32_t slot = NewSlot();
   Landmark& landmark = landmarks_[slot];
   landmark.id = id;
-  landmark.members = {id};
-  landmark.scenes = {id.scene};
+  landmark.members = {member};
+  landmark.scenes = {member.scene};
   slot_of_.emplace(id, slot);
-  File(slot, id, object);
+  File(slot, member, object);
+}
+
+void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object) {
+  const auto it = slot_of_.find(id);
+  if (it == slot_of_.end()) {
+    FileNew(id, id, object);
+    return;
+  }
+  Landmark& landmark = landmarks_[it->second];
+  AddSorted(landmark, id);
+  if (landmark.representative != id) {  // filed anew after its founder was forgotten: the founder is back
+    Unfile(it->second);
+    File(it->second, id, object);
+  }
 }
 
 void LandmarkIndex::AddMember(const LandmarkId& id, const ObjectKey& member, const StoredObject& object) {
   const auto it = slot_of_.find(id);
   if (it == slot_of_.end()) {
-    const std::uint32_t slot = NewSlot();
-    Landmark& landmark = landmarks_[slot];
-    landmark.id = id;
-    landmark.members = {member};
-    landmark.scenes = {member.scene};
-    slot_of_.emplace(id, slot);
-    File(slot, member, object);
+    FileNew(id, member, object);
     return;
   }
   Landmark& landmark = landmarks_[it->second];

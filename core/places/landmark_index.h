@@ -155,6 +155,7 @@ class LandmarkIndex {
 
   Sketch SketchOf(const cv::Mat& descriptors) const;
   std::uint32_t NewSlot();
+  void FileNew(const LandmarkId& id, const ObjectKey& member, const StoredObject& object);  // a landmark of one member
   void File(std::uint32_t slot, const ObjectKey& representative, const StoredObject& object);  // into the tree
   void Unfile(std::uint32_t slot);                                                          // out of the tree
   static void AddSorted(Landmark& landmark, const ObjectKey& member);

@@ -126,7 +126,9 @@ struct RehearsalOptions {
 // end of a loop), the one of lowest weight, then the next, until the
 // database is back within its limits. Never evicted: a robot's newest
 // recent_frames scenes (step 3 re-observes them, rehearsal strengthens
-// them) and a scene of a loop found within loop_protection_s. Times are
+// them); spared while others can go: a scene of a loop found within
+// loop_protection_s (when every other scene is such a scene, the limit
+// wins and they go too, in the same order). Times are
 // capture times: the age of a match is measured against the newest frame
 // the database has seen, so the choice depends on the frames alone (a
 // rebuild chooses alike).
@@ -137,11 +139,16 @@ struct RetentionOptions {
   // seen often outlives one seen once, among the oldest; 1 would be oldest
   // first whatever the weight.
   int pool = 64;
+  // Among the lightest of the pool, evict first the scene whose places
+  // other scenes hold too (its landmarks have members elsewhere): a path
+  // is thinned rather than its oldest stretch cut off (core/README.md
+  // "Retention and forgetting": fleet at 40 of 66 scenes, PLACEHOLDER).
+  bool prefer_redundant = true;
   // Past a limit, evict down to this share below it, so that evictions come
   // in batches (one storage transaction each) rather than one every frame:
   // 1% of 100,000 scenes is one deletion every 1,000 frames.
   double slack = 0.01;
-  double loop_protection_s = 3600.0;  // a loop found within the last hour keeps both its scenes
+  double loop_protection_s = 3600.0;  // a loop found within the last hour spares both its scenes while others can go
 
   bool enabled() const { return max_scenes > 0 || max_index_bytes > 0; }
   Status Validate() const;
@@ -384,7 +391,8 @@ class PlaceDatabase {
   // Retention's bookkeeping: a frame captured at `time` matched the scene (and found a loop with it).
   void Matched(SceneId id, double time, bool by_loop);
   void NoteLoops(const Decision& decision, SceneId query);
-  bool Evictable(const SceneEntry& entry) const;
+  bool Evictable(const SceneEntry& entry, bool spare_recent_loops) const;
+  double Uniqueness(const SceneEntry& entry, const std::set<SceneId>& leaving) const;
   void ForgetInRobot(const StoredScene& scene, Removal& removal);
   static std::size_t SceneBytes(const StoredScene& scene);
   const StoredObject* LandmarkObject(const LandmarkId& id) const;  // its representative, or the object itself

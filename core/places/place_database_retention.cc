@@ -67,8 +67,29 @@ void PlaceDatabase::NoteLoops(const Decision& decision, SceneId query) {
   if (!decision.loops.empty()) Matched(query, t, /*by_loop=*/true);
 }
 
-bool PlaceDatabase::Evictable(const SceneEntry& entry) const {
-  if (entry.last_loop >= newest_capture_time_ - options_.retention.loop_protection_s) return false;
+// The share of the scene's landmark memberships whose landmark no other
+// staying scene belongs to: what evicting it would take from the index. 0
+// for a scene no landmark holds (no vote can ever reach it in step 4).
+double PlaceDatabase::Uniqueness(const SceneEntry& entry, const std::set<SceneId>& leaving) const {
+  int memberships = 0;
+  int unique = 0;
+  for (std::size_t i = 0; i < entry.scene.objects.size(); ++i) {
+    const auto landmark = landmark_of_.find(ObjectKey{entry.scene.id, static_cast<int>(i)});
+    if (landmark == landmark_of_.end()) continue;
+    ++memberships;
+    const std::vector<ObjectKey>& members = landmarks_.MembersOf(landmark->second);
+    const bool elsewhere = std::any_of(members.begin(), members.end(), [&](const ObjectKey& m) {
+      return m.scene != entry.scene.id && leaving.count(m.scene) == 0;
+    });
+    unique += !elsewhere;
+  }
+  return memberships == 0 ? 0.0 : static_cast<double>(unique) / memberships;
+}
+
+bool PlaceDatabase::Evictable(const SceneEntry& entry, bool spare_recent_loops) const {
+  if (spare_recent_loops && entry.last_loop >= newest_capture_time_ - options_.retention.loop_protection_s) {
+    return false;
+  }
   const auto robot = robots_.find(entry.scene.robot.value);
   if (robot == robots_.end()) return true;
   const std::deque<SceneId>& recent = robot->second.recent;
@@ -91,26 +112,38 @@ std::vector<SceneId> PlaceDatabase::SelectEvictions() const {
   const auto over = [&] {
     return (limits.max_scenes > 0 && scenes > scene_target) || (limits.max_index_bytes > 0 && bytes > byte_target);
   };
-  // The pool: the least recently matched evictable scenes, in that order.
-  std::vector<const SceneEntry*> pool;
-  auto next = by_last_matched_.begin();
-  const auto fill = [&] {
-    for (; next != by_last_matched_.end() && pool.size() < static_cast<std::size_t>(limits.pool); ++next) {
-      const SceneEntry& entry = scenes_.at(next->second);
-      if (Evictable(entry)) pool.push_back(&entry);
+  // Loop protection first; when it leaves too little to evict (a fleet
+  // whose every place closed a loop within the hour), the limit wins: the
+  // protected scenes go too, by the same order. A robot's recent scenes never go.
+  std::set<SceneId> chosen;
+  for (const bool spare_recent_loops : {true, false}) {
+    std::vector<const SceneEntry*> pool;  // the least recently matched evictable scenes, in that order
+    auto next = by_last_matched_.begin();
+    while (over()) {
+      for (; next != by_last_matched_.end() && pool.size() < static_cast<std::size_t>(limits.pool); ++next) {
+        const SceneEntry& entry = scenes_.at(next->second);
+        if (chosen.count(entry.scene.id) == 0 && Evictable(entry, spare_recent_loops)) pool.push_back(&entry);
+      }
+      if (pool.empty()) break;
+      // The lightest, then the least unique, then the least recently matched.
+      std::vector<double> unique(pool.size(), 0.0);
+      if (limits.prefer_redundant) {
+        for (std::size_t k = 0; k < pool.size(); ++k) unique[k] = Uniqueness(*pool[k], chosen);
+      }
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < pool.size(); ++k) {
+        const int weight = pool[k]->scene.weight;
+        const int best_weight = pool[best]->scene.weight;
+        if (weight < best_weight || (weight == best_weight && unique[k] < unique[best])) best = k;
+      }
+      const auto lightest = pool.begin() + static_cast<std::ptrdiff_t>(best);
+      const SceneEntry& victim = **lightest;
+      pool.erase(lightest);
+      chosen.insert(victim.scene.id);
+      victims.push_back(victim.scene.id);
+      --scenes;
+      bytes -= std::min(bytes, victim.bytes);
     }
-  };
-  while (over()) {
-    fill();
-    if (pool.empty()) break;  // every scene is protected: the limit waits for one to age
-    const auto lightest = std::min_element(pool.begin(), pool.end(), [](const SceneEntry* a, const SceneEntry* b) {
-      return a->scene.weight < b->scene.weight;  // the first of the lightest: the least recently matched
-    });
-    const SceneEntry& victim = **lightest;
-    pool.erase(lightest);
-    victims.push_back(victim.scene.id);
-    --scenes;
-    bytes -= std::min(bytes, victim.bytes);
   }
   return victims;
 }

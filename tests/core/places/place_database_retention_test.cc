@@ -26,22 +26,38 @@ class RetentionTest : public ::testing::Test {
   }
 
   SceneDescription View(const std::vector<SalientObject>& place, int first, int count) {
-    std::vector<SalientObject> objects;
-    for (int i = first; i < first + count; ++i) objects.push_back(Reobserve(place[static_cast<std::size_t>(i)], rng_));
-    return SceneOf(std::move(objects));
+    return ViewOf(place, first, count, rng_);
   }
 
   Decision Submit(PlaceDatabase& db, const SceneDescription& scene, const std::string& robot, double t) {
-    Result<Decision> d = db.Decide(scene, RobotId{robot}, t);
-    EXPECT_TRUE(d.ok()) << d.status().ToString();
-    db.Apply(*d);
-    return *d;
+    return DecideAndApply(db, scene, robot, t);
   }
 
-  static PlaceDatabaseOptions StoringEveryFrame() {
-    PlaceDatabaseOptions options;
-    options.rehearsal.enabled = false;
+  // recent_frames 1: only each robot's newest scene is spared as recent.
+  static PlaceDatabaseOptions LoopOptions(std::size_t max_scenes) {
+    PlaceDatabaseOptions options = StoringEveryFrame();
+    options.recent_frames = 1;
+    options.rehearsal.recent = 1;
+    options.retention.max_scenes = max_scenes;
+    options.retention.loop_protection_s = 1000.0;
     return options;
+  }
+
+  struct Visit {
+    SceneId a0, a1, b0, b1;
+    Decision back;  // at 200 s, closing loops onto both views of A
+  };
+  // r1 sees A twice, B twice, then A again.
+  Visit VisitATwice(PlaceDatabase& db) {
+    Visit v;
+    v.a0 = Submit(db, View(a_, 0, 8), "r1", 0.0).scene.id;
+    v.a1 = Submit(db, View(a_, 1, 8), "r1", 10.0).scene.id;
+    v.b0 = Submit(db, View(b_, 0, 8), "r1", 100.0).scene.id;
+    v.b1 = Submit(db, View(b_, 1, 8), "r1", 110.0).scene.id;
+    v.back = Submit(db, View(a_, 1, 8), "r1", 200.0);
+    EXPECT_EQ(v.back.loops.size(), 2u);
+    for (const Loop& loop : v.back.loops) EXPECT_TRUE(loop.scene == v.a0 || loop.scene == v.a1);
+    return v;
   }
 
   std::mt19937 rng_;
@@ -168,31 +184,31 @@ TEST_F(RetentionTest, EvictionTakesTheLightestOfTheLeastRecentlyMatched) {
 // r1 sees A, B and A again (a loop): the loop's scenes are kept for
 // loop_protection_s of capture time, then they may go like the others.
 TEST_F(RetentionTest, ARecentLoopProtectsItsScenesUntilItAges) {
-  PlaceDatabaseOptions options = StoringEveryFrame();
-  options.recent_frames = 1;
-  options.rehearsal.recent = 1;
-  options.retention.max_scenes = 3;
-  options.retention.loop_protection_s = 1000.0;
-  PlaceDatabase db(options);
-  const SceneId a0 = Submit(db, View(a_, 0, 8), "r1", 0.0).scene.id;
-  const SceneId a1 = Submit(db, View(a_, 1, 8), "r1", 10.0).scene.id;
-  const SceneId b0 = Submit(db, View(b_, 0, 8), "r1", 100.0).scene.id;
-  const SceneId b1 = Submit(db, View(b_, 1, 8), "r1", 110.0).scene.id;
-  const Decision back = Submit(db, View(a_, 1, 8), "r1", 200.0);
-  ASSERT_FALSE(back.new_place());
-  ASSERT_EQ(back.loops.size(), 2u);  // onto both views of A
-  for (const Loop& loop : back.loops) ASSERT_TRUE(loop.scene == a0 || loop.scene == a1);
+  PlaceDatabase db(LoopOptions(3));
+  const auto [a0, a1, b0, b1, back] = VisitATwice(db);
   // Five scenes, three allowed: the loops' ends are kept (and `back` is r1's newest).
   EXPECT_EQ(db.SelectEvictions(), (std::vector<SceneId>{b0, b1}));
 
   // r2 goes on 2,000 s later: the loops have aged, so their scenes go like
-  // any other, least recently matched first (matched by the loop at 200).
+  // any other. B (matched at 100-110) before A (matched by the loop at
+  // 200); once b0 is chosen, b1 alone holds B's landmarks while a0 shares
+  // A's with a1, so a0 goes next (the path is thinned), then b1.
   Submit(db, View(c_, 0, 8), "r2", 2200.0);
-  const std::vector<SceneId> victims = db.SelectEvictions();
-  ASSERT_EQ(victims.size(), 3u);
-  EXPECT_EQ(victims[0], b0);
-  EXPECT_EQ(victims[1], b1);
-  EXPECT_EQ(victims[2], a0);  // matched at 200 like a1: the smaller id first
+  EXPECT_EQ(db.SelectEvictions(), (std::vector<SceneId>{b0, a0, b1}));
+  PlaceDatabaseOptions oldest = LoopOptions(3);
+  oldest.retention.prefer_redundant = false;
+  PlaceDatabase db_oldest(oldest);
+  VisitATwice(db_oldest);
+  Submit(db_oldest, View(c_, 0, 8), "r2", 2200.0);
+  EXPECT_EQ(db_oldest.SelectEvictions(), (std::vector<SceneId>{b0, b1, a0}));  // least recently matched only
+}
+
+// The same frames with room for one scene: once the unprotected scenes are
+// gone the limit wins over loop protection; the robot's newest scene stays.
+TEST_F(RetentionTest, TheLimitWinsOverLoopProtectionButNeverEvictsARobotsNewestScenes) {
+  PlaceDatabase db(LoopOptions(1));
+  const auto [a0, a1, b0, b1, back] = VisitATwice(db);
+  EXPECT_EQ(db.SelectEvictions(), (std::vector<SceneId>{b0, b1, a0, a1}));
 }
 
 }  // namespace

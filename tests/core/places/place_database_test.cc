@@ -27,24 +27,11 @@ class PlaceDatabaseTest : public ::testing::Test {
 
   // A view of a place: the objects [first, first + count) re-observed.
   SceneDescription View(const std::vector<SalientObject>& place, int first, int count) {
-    std::vector<SalientObject> objects;
-    for (int i = first; i < first + count; ++i) objects.push_back(Reobserve(place[static_cast<std::size_t>(i)], rng_));
-    return SceneOf(std::move(objects));
+    return ViewOf(place, first, count, rng_);
   }
 
   Decision Submit(PlaceDatabase& db, const SceneDescription& scene, const std::string& robot, double t) {
-    Result<Decision> d = db.Decide(scene, RobotId{robot}, t);
-    EXPECT_TRUE(d.ok()) << d.status().ToString();
-    db.Apply(*d);
-    return *d;
-  }
-
-  // The views of one place below share 7 of their 8 objects, as close as a
-  // robot standing still: the tests of the other steps store every frame.
-  static PlaceDatabaseOptions StoringEveryFrame() {
-    PlaceDatabaseOptions options;
-    options.rehearsal.enabled = false;
-    return options;
+    return DecideAndApply(db, scene, robot, t);
   }
 
   std::mt19937 rng_;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <gtest/gtest.h>
+
 namespace placerec {
 
 SalientObject RandomObject(std::mt19937& rng, int n) {
@@ -39,6 +41,25 @@ SceneDescription SceneOf(std::vector<SalientObject> objects) {
   for (const SalientObject& o : s.salient_objects) s.sift_kept += o.descriptors.rows;
   s.sift_total = s.sift_kept * 3;
   return s;
+}
+
+SceneDescription ViewOf(const std::vector<SalientObject>& place, int first, int count, std::mt19937& rng) {
+  std::vector<SalientObject> objects;
+  for (int i = first; i < first + count; ++i) objects.push_back(Reobserve(place[static_cast<std::size_t>(i)], rng));
+  return SceneOf(std::move(objects));
+}
+
+Decision DecideAndApply(PlaceDatabase& db, const SceneDescription& scene, const std::string& robot, double t) {
+  Result<Decision> d = db.Decide(scene, RobotId{robot}, t);
+  EXPECT_TRUE(d.ok()) << d.status().ToString();
+  db.Apply(*d);
+  return *d;
+}
+
+PlaceDatabaseOptions StoringEveryFrame() {
+  PlaceDatabaseOptions options;
+  options.rehearsal.enabled = false;
+  return options;
 }
 
 }  // namespace placerec

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <random>
+#include <string>
 #include <vector>
 
+#include "core/places/place_database.h"
 #include "core/scene.h"
 
 namespace placerec {
@@ -17,5 +19,16 @@ SalientObject Reobserve(const SalientObject& o, std::mt19937& rng);
 
 // A 768x512 frame of these objects.
 SceneDescription SceneOf(std::vector<SalientObject> objects);
+
+// A view of a place: its objects [first, first + count) re-observed.
+SceneDescription ViewOf(const std::vector<SalientObject>& place, int first, int count, std::mt19937& rng);
+
+// Decide and Apply, a test failure when Decide refuses.
+Decision DecideAndApply(PlaceDatabase& db, const SceneDescription& scene, const std::string& robot, double t);
+
+// The default options without rehearsal: views of one place that share 7
+// of their 8 objects are as close as a robot standing still, and tests of
+// the other steps store every frame.
+PlaceDatabaseOptions StoringEveryFrame();
 
 }  // namespace placerec
