@@ -97,8 +97,10 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "retention: past a limit, evict down to this share below it (batches of evictions)")
       ->capture_default_str();
   command.add_option("--loop-protection", o.retention.loop_protection_s,
-                     "retention: seconds of capture time for which a loop keeps both its scenes")
+                     "retention: seconds of capture time for which a loop spares both its scenes while others can go")
       ->capture_default_str();
+  command.add_flag("--retention-thinning,!--no-retention-thinning", o.retention.prefer_redundant,
+                   "retention: among the lightest, evict first a scene whose landmarks other scenes hold too");
 }
 
 Status DatabaseFlags::Resolve() {

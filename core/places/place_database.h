@@ -123,8 +123,9 @@ struct RehearsalOptions {
 // service that runs for months. When a limit is passed, SelectEvictions
 // names the scenes to forget: among the `pool` scenes matched least
 // recently (a scene is matched when it is stored, rehearsed into, or one
-// end of a loop), the one of lowest weight, then the next, until the
-// database is back within its limits. Never evicted: a robot's newest
+// end of a loop), the one of lowest weight (of those, the one whose
+// landmarks other scenes hold too), then the next, until the database is
+// back within its limits. Never evicted: a robot's newest
 // recent_frames scenes (step 3 re-observes them, rehearsal strengthens
 // them); spared while others can go: a scene of a loop found within
 // loop_protection_s (when every other scene is such a scene, the limit
@@ -142,7 +143,8 @@ struct RetentionOptions {
   // Among the lightest of the pool, evict first the scene whose places
   // other scenes hold too (its landmarks have members elsewhere): a path
   // is thinned rather than its oldest stretch cut off (core/README.md
-  // "Retention and forgetting": fleet at 40 of 66 scenes, PLACEHOLDER).
+  // "Retention and forgetting": fleet at 40 of 66 scenes keeps recall at
+  // 100% precision 0.81, oldest first 0.41; tour 0.89 either way).
   bool prefer_redundant = true;
   // Past a limit, evict down to this share below it, so that evictions come
   // in batches (one storage transaction each) rather than one every frame:
