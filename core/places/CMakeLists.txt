@@ -9,6 +9,7 @@ add_library(placerec_places
   frame_matcher.cc
   min_hash.cc
   descriptor_codes.cc
+  sketch_buckets.cc
   landmark_index.cc
   place_database.cc
   place_database_index.cc

@@ -13,6 +13,12 @@ std::pair<int, int> CountWindow(int n, double w) {
           static_cast<int>(std::floor(n * (1.0 + w) + 1e-9))};
 }
 
+int EqualEntries(const MinHashSketch& a, const MinHashSketch& b) {
+  int equal = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) equal += a[k] == b[k];
+  return equal;
+}
+
 }  // namespace
 
 Status LandmarkIndexOptions::Validate() const {
@@ -27,6 +33,7 @@ Status LandmarkIndexOptions::Validate() const {
     return InvalidArgumentError("min_equal_entries must be in [1, 32]");
   }
   if (max_verified < 1) return InvalidArgumentError("max_verified must be >= 1");
+  if (band_rows != 1 && band_rows != 2 && band_rows != 4) return InvalidArgumentError("band_rows must be 1, 2 or 4");
   return Status::Ok();
 }
 
@@ -36,6 +43,7 @@ LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options)
   // process, which the rebuild from storage relies on.
   std::mt19937_64 rng64(20091);
   for (std::uint64_t& m : sketch_multipliers_) m = rng64();
+  if (options_.search == SketchSearch::kBuckets) buckets_.emplace(options_.band_rows);
 }
 
 LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
@@ -54,8 +62,10 @@ void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, Sce
   // keypoints are left out: matching a landmark reads descriptors only.
   landmark.object.descriptors = object.descriptors;
   landmark.scenes = {scene};
+  landmark.sketch = SketchOf(object.descriptors);
   slot_of_.emplace(id, slot);
-  tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});
+  tree_.Insert(object.sift_count(), TreeEntry{slot, landmark.sketch});
+  if (buckets_) buckets_->Insert(slot, landmark.sketch, object.sift_count());
 }
 
 void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
@@ -66,11 +76,10 @@ void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
   if (pos == scenes.end() || *pos != scene) scenes.insert(pos, scene);
 }
 
-// The landmarks of the window [lo, hi] worth verifying: most equal sketch
-// entries first, at least min_equal_entries, at most max_verified (every
-// one of the window when exhaustive).
-std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi, bool counted) const {
-  std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
+// Section III.B's search as the paper has it: every landmark of the
+// SIFT-count window [lo, hi] is looked at (here by its sketch).
+LandmarkIndex::Scored LandmarkIndex::ScanWindow(const Sketch& query, int lo, int hi, bool counted) const {
+  Scored scored;
   long in_window = 0;
   tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
     in_window += static_cast<long>(entries.size());
@@ -79,12 +88,50 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
         scored.push_back({0, entry.slot});
         continue;
       }
-      int equal = 0;
-      for (std::size_t k = 0; k < query.size(); ++k) equal += entry.sketch[k] == query[k];
+      const int equal = EqualEntries(entry.sketch, query);
       if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
     }
   });
-  if (counted) window_objects_ += in_window;
+  if (counted) {
+    window_objects_ += in_window;
+    sketches_compared_ += in_window;
+  }
+  return scored;
+}
+
+// The same window, but only the landmarks sharing a band with the query are
+// judged: the buckets keep to the window by each entry's SIFT count (the
+// paper's "20~40 SIFT features" for a query of 30), so a query reads the
+// buckets of its 32 / band_rows bands instead of the window. The range tree
+// is only asked how many landmarks the window holds (one visit a distinct
+// count, not a landmark).
+LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Sketch& query, int lo, int hi, bool counted) const {
+  long entries_read = 0;
+  const std::vector<SketchBuckets::Candidate> candidates = buckets_->Candidates(query, lo, hi, &entries_read);
+  Scored scored;
+  for (const SketchBuckets::Candidate& c : candidates) {
+    // With one row a band, a shared band is an equal entry.
+    const int equal = options_.band_rows == 1 ? c.shared_bands : EqualEntries(landmarks_[c.slot].sketch, query);
+    if (equal >= options_.min_equal_entries) scored.push_back({equal, c.slot});
+  }
+  if (counted) {
+    long in_window = 0;
+    tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
+      in_window += static_cast<long>(entries.size());
+    });
+    window_objects_ += in_window;
+    sketches_compared_ += static_cast<long>(candidates.size());
+    bucket_entries_ += entries_read;
+  }
+  return scored;
+}
+
+// The landmarks of the window [lo, hi] worth verifying: most equal sketch
+// entries first, at least min_equal_entries, at most max_verified (every
+// one of the window when exhaustive).
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi, bool counted) const {
+  Scored scored = buckets_ && !options_.exhaustive ? SearchBuckets(query, lo, hi, counted)
+                                                   : ScanWindow(query, lo, hi, counted);
   if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
     std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
@@ -147,11 +194,12 @@ std::size_t LandmarkIndex::memory_bytes() const {
     bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
-         tree_.size() * sizeof(TreeEntry) * 2;
+         tree_.size() * sizeof(TreeEntry) * 2 + (buckets_ ? buckets_->memory_bytes() : 0);
 }
 
 LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {
-  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load()};
+  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load(), sketches_compared_.load(),
+                     bucket_entries_.load()};
 }
 
 }  // namespace placerec

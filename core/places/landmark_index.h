@@ -21,7 +21,14 @@
 // index); unrelated objects share almost none. Comparing two sketches costs
 // a few nanoseconds against ~20 microseconds for matching descriptors, and
 // only the landmarks with the most equal entries are then verified with the
-// ratio test. Thread-compatible: the caller serialises writers.
+// ratio test.
+//
+// Which landmarks of the window have their sketch compared is the search
+// option: the scan reads every sketch of the window (linear in the
+// landmarks: at 100,000 scenes half of them), the buckets (sketch_buckets.h)
+// read only the landmarks sharing a band of the query's sketch. Both then
+// rank by equal entries the same way. Thread-compatible: the caller
+// serialises writers.
 #pragma once
 
 #include <array>
@@ -36,9 +43,16 @@
 #include "core/places/min_hash.h"
 #include "core/places/object_matcher.h"
 #include "core/places/range_tree.h"
+#include "core/places/sketch_buckets.h"
 #include "core/status.h"
 
 namespace placerec {
+
+// How the landmarks of the SIFT-count window worth verifying are found.
+enum class SketchSearch {
+  kScan,     // every sketch of the window compared with the query's
+  kBuckets,  // only the landmarks sharing a band of the query's sketch (LSH banding)
+};
 
 struct LandmarkIndexOptions {
   // The window is +-this fraction of the query's SIFT count. The paper's
@@ -60,6 +74,11 @@ struct LandmarkIndexOptions {
   // Verify every landmark of the window instead (the exhaustive reference the
   // signature is measured against; slow at fleet scale).
   bool exhaustive = false;
+  // The search inside the window (ignored when exhaustive).
+  SketchSearch search = SketchSearch::kScan;
+  // Sketch entries a band with kBuckets: 1, 2 or 4. One row finds exactly the
+  // scan's landmarks (an equal entry is a shared band).
+  int band_rows = 1;
 
   Status Validate() const;
 };
@@ -103,6 +122,8 @@ class LandmarkIndex {
     long queries = 0;         // FindBest calls
     long window_objects = 0;  // landmarks in the count windows searched
     long verified = 0;        // landmarks compared descriptor by descriptor
+    long sketches_compared = 0;  // landmarks whose sketch was judged (the scan: the window)
+    long bucket_entries = 0;     // bucket entries read (kBuckets only)
   };
   ProbeCounts probe_counts() const;
 
@@ -113,6 +134,7 @@ class LandmarkIndex {
     LandmarkId id;
     StoredObject object;          // the founding object's descriptors only (shared, not copied)
     std::vector<SceneId> scenes;  // ascending
+    Sketch sketch{};              // for scoring the buckets' candidates
   };
   // What a range-tree leaf holds per landmark: the sketch sits in the leaf
   // itself so that scanning a window reads memory in order instead of
@@ -126,16 +148,25 @@ class LandmarkIndex {
   Sketch SketchOf(const cv::Mat& descriptors) const;
   // `counted`: add to the probe counts (searches do, explanations do not).
   std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi, bool counted) const;
+  // (equal entries, slot) of the window's landmarks that Shortlist ranks: every
+  // one with at least min_equal_entries (0 each when exhaustive), found by
+  // the scan or by the buckets.
+  using Scored = std::vector<std::pair<int, std::uint32_t>>;
+  Scored ScanWindow(const Sketch& query, int lo, int hi, bool counted) const;
+  Scored SearchBuckets(const Sketch& query, int lo, int hi, bool counted) const;
 
   LandmarkIndexOptions options_;
   DescriptorCoder coder_;                                            // the descriptors' binary codes
   MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
+  std::optional<SketchBuckets> buckets_;  // with SketchSearch::kBuckets
   std::vector<Landmark> landmarks_;  // by slot
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
   mutable std::atomic<long> window_objects_{0};
   mutable std::atomic<long> verified_{0};
+  mutable std::atomic<long> sketches_compared_{0};
+  mutable std::atomic<long> bucket_entries_{0};
 };
 
 }  // namespace placerec

@@ -15,3 +15,5 @@ placerec_add_test(descriptor_cells_test SOURCES descriptor_cells_test.cc LABEL d
   LIBS placerec_places placerec_segmentation)
 placerec_add_test(homography_ransac_test SOURCES homography_ransac_test.cc LABEL data
   LIBS placerec_places placerec_segmentation)
+placerec_add_test(sketch_buckets_test SOURCES sketch_buckets_test.cc LIBS placerec_places)
+placerec_add_test(landmark_index_test SOURCES landmark_index_test.cc LIBS placerec_places)

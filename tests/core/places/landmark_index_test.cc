@@ -1,0 +1,135 @@
+// LandmarkIndex: the bucket search with one row a band shortlists exactly
+// the landmarks the scan of the SIFT-count window does (same matches, same
+// explanations), on random objects that overlap by varying shares.
+#include "core/places/landmark_index.h"
+
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace placerec {
+namespace {
+
+cv::Mat RandomRows(std::mt19937& rng, int rows) {
+  cv::Mat m(rows, 128, CV_8U);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < 128; ++c) m.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(rng() % 256);
+  }
+  return m;
+}
+
+// A share of `base`'s rows (each kept with probability `keep`), every value
+// moved by up to +-6: another view of the same object.
+StoredObject ViewOf(const cv::Mat& base, double keep, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  cv::Mat rows;
+  for (int r = 0; r < base.rows; ++r) {
+    if (u(rng) >= keep) continue;
+    cv::Mat row = base.row(r).clone();
+    for (int c = 0; c < 128; ++c) {
+      const int v = row.at<std::uint8_t>(0, c) + static_cast<int>(rng() % 13) - 6;
+      row.at<std::uint8_t>(0, c) = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+    }
+    rows.push_back(row);
+  }
+  StoredObject object;
+  object.descriptors = rows.empty() ? RandomRows(rng, 1) : rows;
+  return object;
+}
+
+struct Fixture {
+  std::vector<cv::Mat> bases;
+  std::vector<StoredObject> landmarks;
+  std::vector<StoredObject> queries;
+};
+
+// 30 base objects of 20-90 rows; 12 views of each filed (keeping 15-100% of
+// the rows, so that more landmarks pass the filter than are verified and
+// their ranking matters); one query view of each base and 10 unrelated ones.
+Fixture MakeFixture() {
+  std::mt19937 rng(2024);
+  Fixture f;
+  for (int b = 0; b < 30; ++b) f.bases.push_back(RandomRows(rng, 20 + static_cast<int>(rng() % 71)));
+  for (const cv::Mat& base : f.bases) {
+    for (int v = 0; v < 12; ++v) f.landmarks.push_back(ViewOf(base, 0.15 + 0.85 * v / 11.0, rng));
+    f.queries.push_back(ViewOf(base, 0.7, rng));
+  }
+  for (int q = 0; q < 10; ++q) f.queries.push_back(ViewOf(RandomRows(rng, 50), 1.0, rng));
+  return f;
+}
+
+void Fill(const Fixture& f, LandmarkIndex& index) {
+  for (std::size_t i = 0; i < f.landmarks.size(); ++i) {
+    index.Insert(ObjectKey{SceneId{static_cast<std::int64_t>(i + 1)}, 0}, f.landmarks[i],
+                 SceneId{static_cast<std::int64_t>(i + 1)});
+  }
+}
+
+TEST(LandmarkIndex, BucketsWithOneRowABandShortlistWhatTheScanDoes) {
+  const Fixture f = MakeFixture();
+  LandmarkIndexOptions scan_options;
+  scan_options.search = SketchSearch::kScan;
+  LandmarkIndexOptions bucket_options = scan_options;
+  bucket_options.search = SketchSearch::kBuckets;
+  bucket_options.band_rows = 1;
+  ASSERT_TRUE(bucket_options.Validate().ok());
+  LandmarkIndex scan(scan_options);
+  LandmarkIndex buckets(bucket_options);
+  Fill(f, scan);
+  Fill(f, buckets);
+  const ObjectMatchOptions matching;
+  int matched_queries = 0;
+  for (std::size_t q = 0; q < f.queries.size(); ++q) {
+    const std::vector<LandmarkMatch> expected = scan.FindAll(f.queries[q], matching);
+    const std::vector<LandmarkMatch> got = buckets.FindAll(f.queries[q], matching);
+    ASSERT_EQ(got.size(), expected.size()) << "query " << q;
+    for (std::size_t k = 0; k < got.size(); ++k) {
+      EXPECT_EQ(got[k].id, expected[k].id) << "query " << q << " match " << k;
+      EXPECT_EQ(got[k].correspondences, expected[k].correspondences) << "query " << q << " match " << k;
+    }
+    matched_queries += !expected.empty();
+    for (std::size_t i = 0; i < f.landmarks.size(); ++i) {
+      const LandmarkId id{SceneId{static_cast<std::int64_t>(i + 1)}, 0};
+      EXPECT_EQ(buckets.Explain(f.queries[q], id), scan.Explain(f.queries[q], id)) << "query " << q << ", " << i;
+    }
+  }
+  EXPECT_GE(matched_queries, 25) << "the views of a base object should match it";
+  // More landmarks pass the filter than are verified, so the ranking was exercised.
+  EXPECT_EQ(scan.probe_counts().verified, buckets.probe_counts().verified);
+  EXPECT_GT(scan.probe_counts().verified, 5L * matched_queries);
+  // The buckets judged fewer sketches than the window holds.
+  EXPECT_LT(buckets.probe_counts().sketches_compared, scan.probe_counts().sketches_compared);
+  EXPECT_EQ(buckets.probe_counts().window_objects, scan.probe_counts().window_objects);
+}
+
+TEST(LandmarkIndex, BucketsWithTwoRowsABandStillFindStrongViews) {
+  const Fixture f = MakeFixture();
+  LandmarkIndexOptions options;
+  options.search = SketchSearch::kBuckets;
+  options.band_rows = 2;
+  LandmarkIndex index(options);
+  Fill(f, index);
+  const ObjectMatchOptions matching;
+  for (std::size_t b = 0; b < f.bases.size(); ++b) {
+    const std::vector<LandmarkMatch> matches = index.FindAll(f.queries[b], matching);
+    ASSERT_FALSE(matches.empty()) << "base " << b;
+    // Landmark i is view i % 12 of base i / 12.
+    EXPECT_EQ(static_cast<std::size_t>(matches.front().id.scene.value - 1) / 12, b);
+  }
+}
+
+TEST(LandmarkIndexOptions, BandRowsMustDivideTheSketch) {
+  LandmarkIndexOptions options;
+  for (const int rows : {1, 2, 4}) {
+    options.band_rows = rows;
+    EXPECT_TRUE(options.Validate().ok()) << rows;
+  }
+  for (const int rows : {0, 3, 8}) {
+    options.band_rows = rows;
+    EXPECT_FALSE(options.Validate().ok()) << rows;
+  }
+}
+
+}  // namespace
+}  // namespace placerec
