@@ -34,6 +34,11 @@ void DatabaseFlags::Register(CLI::App& command) {
       ->capture_default_str();
   command.add_flag("--exhaustive", o.index.exhaustive,
                    "verify every landmark of the count window (no sketch filter)");
+  command.add_option("--sketch-search", sketch_search,
+                     "the search inside the count window: scan (every sketch) or buckets (LSH bands of the sketch)")
+      ->check(CLI::IsMember({"scan", "buckets"}));
+  command.add_option("--band-rows", o.index.band_rows, "sketch entries a band of the bucket search: 1, 2 or 4")
+      ->capture_default_str();
   command.add_flag("--probe-all,!--probe-index-only", o.probe_with_all_objects,
                    "search the range tree with every salient object, not only the index objects");
   command.add_flag("--geometry,!--no-geometry", o.geometry.enabled,
@@ -87,6 +92,7 @@ void DatabaseFlags::Register(CLI::App& command) {
 Status DatabaseFlags::Resolve() {
   options.geometry.model = geometry_model == "fundamental" ? GeometricCheckOptions::Model::kFundamental
                                                            : GeometricCheckOptions::Model::kHomography;
+  options.index.search = sketch_search == "scan" ? SketchSearch::kScan : SketchSearch::kBuckets;
   return options.Validate();
 }
 

@@ -13,6 +13,7 @@ namespace placerec::cli {
 struct DatabaseFlags {
   PlaceDatabaseOptions options;
   std::string geometry_model = "homography";  // homography | fundamental
+  std::string sketch_search = "scan";        // scan | buckets (LandmarkIndexOptions::search)
 
   // Registers the flags on `command`.
   void Register(CLI::App& command);

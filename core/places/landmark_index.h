@@ -78,7 +78,7 @@ struct LandmarkIndexOptions {
   SketchSearch search = SketchSearch::kScan;
   // Sketch entries a band with kBuckets: 1, 2 or 4. One row finds exactly the
   // scan's landmarks (an equal entry is a shared band).
-  int band_rows = 1;
+  int band_rows = 2;
 
   Status Validate() const;
 };

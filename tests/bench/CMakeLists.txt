@@ -15,6 +15,8 @@ add_executable(placerec-bench-scale
   scale/ours_run.cc
   scale/report.cc
   scale/process_memory.cc
+  scale/mapped_descriptors.cc
+  scale/search_report.cc
 )
 target_link_libraries(placerec-bench-scale PRIVATE placerec_places placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-scale PRIVATE ${PLACEREC_WARNINGS})

@@ -43,6 +43,14 @@ double Median(std::vector<double> values) {
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(q * static_cast<double>(values.size()));
+  const std::size_t k = static_cast<std::size_t>(std::max(1.0, rank)) - 1;
+  return values[std::min(k, values.size() - 1)];
+}
+
 std::uint64_t StreamSeed(std::uint64_t base, std::uint64_t kind, std::uint64_t i) {
   Rng r(base ^ (kind * 0x632be59bd9b4e019ULL) ^ (i * 0x9e3779b97f4a7c15ULL));
   r.Next();

@@ -29,6 +29,10 @@ std::vector<std::filesystem::path> SortedJpegs(const std::filesystem::path& dir)
 // The median; NaN for no values.
 double Median(std::vector<double> values);
 
+// The q-quantile (0 <= q <= 1), nearest rank: the smallest value with at
+// least q of the values at or below it; NaN for no values.
+double Quantile(std::vector<double> values, double q);
+
 // The calling thread's CPU time, ms (CLOCK_THREAD_CPUTIME_ID): other
 // processes on a shared machine slow a run down without inflating it much.
 double ThreadCpuMs();

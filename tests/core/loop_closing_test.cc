@@ -28,7 +28,8 @@ struct SequenceRun {
 
 // Each frame decided `copies` times, 1 s apart, as a robot standing still
 // at each place would send it (the copies are rehearsed: RehearsalOptions).
-SequenceRun RunSequence(const std::string& name, int copies = 1) {
+SequenceRun RunSequence(const std::string& name, int copies = 1,
+                        const PlaceDatabaseOptions& options = PlaceDatabaseOptions{}) {
   SequenceRun run;
   const std::string dir = *testing::DataRoot() + "/strecha-768/" + name;
   Result<std::vector<SequenceFrame>> frames = ReadSequence(dir + "/sequence.txt");
@@ -39,7 +40,7 @@ SequenceRun RunSequence(const std::string& name, int copies = 1) {
   run.frames = *frames;
   run.truth = GroundTruth{*gt, *ambiguous};
   Pipeline pipeline(PipelineOptions{});
-  PlaceDatabase db(PlaceDatabaseOptions{});
+  PlaceDatabase db(options);
   std::map<std::int64_t, int> frame_of_scene;
   for (const SequenceFrame& frame : run.frames) {
     Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(frame.path));
@@ -112,6 +113,39 @@ TEST(LoopClosing, TourStandingStillStoresEachPlaceOnceAndStillReportsItsLoops) {
   const LoopMetrics metrics = evaluator.Evaluate(run.detections);
   std::printf("tour standing still: %d of %d loop frames found\n", metrics.loop_frames_detected, metrics.loop_frames);
   EXPECT_GE(metrics.recall, 0.8) << metrics.loop_frames_detected << " of " << metrics.loop_frames;
+}
+
+// The search inside the SIFT-count window with `search` and `band_rows`.
+PlaceDatabaseOptions WithSearch(SketchSearch search, int band_rows) {
+  PlaceDatabaseOptions options;
+  options.index.search = search;
+  options.index.band_rows = band_rows;
+  return options;
+}
+
+// The bucket search (LSH banding of the sketches, core/README.md "Query time
+// at fleet scale") against the scan of every landmark in the window: the
+// same loops, frame for frame, with the same scores.
+void ExpectSameDetectionsAsTheScan(const std::string& name, int band_rows) {
+  const SequenceRun scan = RunSequence(name, 1, WithSearch(SketchSearch::kScan, 1));
+  const SequenceRun buckets = RunSequence(name, 1, WithSearch(SketchSearch::kBuckets, band_rows));
+  ASSERT_FALSE(scan.detections.empty()) << name << ": the scan should close loops";
+  ASSERT_EQ(buckets.detections.size(), scan.detections.size()) << name << ", " << band_rows << " rows a band";
+  for (std::size_t k = 0; k < scan.detections.size(); ++k) {
+    EXPECT_EQ(buckets.detections[k].query_index, scan.detections[k].query_index) << name << " detection " << k;
+    EXPECT_EQ(buckets.detections[k].matched_index, scan.detections[k].matched_index) << name << " detection " << k;
+    EXPECT_DOUBLE_EQ(buckets.detections[k].score, scan.detections[k].score) << name << " detection " << k;
+  }
+}
+
+TEST(LoopClosing, BucketSearchFindsTheScansLoopsOnCastle) {
+  PLACEREC_REQUIRE_DATA();
+  ExpectSameDetectionsAsTheScan("castle-P30", LandmarkIndexOptions{}.band_rows);
+}
+
+TEST(LoopClosing, BucketSearchFindsTheScansLoopsOnTour) {
+  PLACEREC_REQUIRE_DATA();
+  ExpectSameDetectionsAsTheScan("tour", LandmarkIndexOptions{}.band_rows);
 }
 
 }  // namespace

@@ -52,6 +52,9 @@ Measure Interleaved(const QuerySet& q, int photos, RunQuery query) {
   m.matched_ms = Median(t_m);
   m.corridor_ms = Median(t_c);
   m.shuffled_ms = Median(t_s);
+  m.matched_p99 = Quantile(t_m, 0.99);
+  m.corridor_p99 = Quantile(t_c, 0.99);
+  m.shuffled_p99 = Quantile(t_s, 0.99);
   m.matched_results = results / std::max<std::size_t>(1, q.matched.size());
   return m;
 }

@@ -12,6 +12,7 @@
 #include "core/places/place_database.h"
 #include "tests/bench/bench_support.h"
 #include "tests/bench/scale/interleaved.h"
+#include "tests/bench/scale/mapped_descriptors.h"
 #include "tests/bench/scale/process_memory.h"
 
 namespace placerec::bench::scale {
@@ -72,26 +73,84 @@ ProbeBreakdown Breakdown(const LandmarkIndex& shadow, const PlaceDatabaseOptions
   row.probe_ms = Median(probes);
   row.window_per_probe = static_cast<double>(after.window_objects - before.window_objects) / n;
   row.verified_per_probe = static_cast<double>(after.verified - before.verified) / n;
+  row.sketches_per_probe = static_cast<double>(after.sketches_compared - before.sketches_compared) / n;
+  row.bucket_entries_per_probe = static_cast<double>(after.bucket_entries - before.bucket_entries) / n;
   row.candidates = candidates / static_cast<double>(std::max<std::size_t>(1, queries.size()));
   return row;
 }
 
+// Synthetic scene i as a hand-made decision: photo i mod photos, perturbed,
+// every object an index object founding its own landmark.
+Decision SceneDecision(const BenchArgs& args, const std::vector<Photo>& photos, int i) {
+  Rng rng(StreamSeed(args.seed, kSceneSeed, static_cast<std::uint64_t>(i)));
+  const SceneDescription perturbed =
+      Perturb(photos[static_cast<std::size_t>(i) % photos.size()].description, args.noise, rng);
+  Decision decision;
+  decision.scene = ToStoredScene(perturbed, RobotId{"bench-" + std::to_string(i % kRobots)}, i * kSecondsPerScene);
+  decision.scene.id = SceneId{i + 1};
+  const std::size_t n_objects = decision.scene.objects.size();
+  decision.index_object.assign(n_objects, true);
+  decision.landmark_of.reserve(n_objects);
+  for (std::size_t k = 0; k < n_objects; ++k) {
+    const ObjectKey key{decision.scene.id, static_cast<int>(k)};
+    decision.landmark_of.emplace_back(key, key);
+  }
+  return decision;
+}
+
+// The bytes every scene up to `total` can need in the mapped file: Perturb
+// only drops objects.
+std::size_t DescriptorCapacity(const std::vector<Photo>& photos, int total) {
+  std::size_t bytes = 0;
+  for (int i = 0; i < total; ++i) {
+    bytes += static_cast<std::size_t>(ObjectDescriptors(photos[static_cast<std::size_t>(i) % photos.size()].description)) * 128;
+  }
+  return bytes;
+}
+
 }  // namespace
 
-int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const QuerySet& q,
+Status ApplySearch(const std::string& name, LandmarkIndexOptions& index) {
+  if (name == "scan") {
+    index.search = SketchSearch::kScan;
+    return Status::Ok();
+  }
+  for (const int rows : {1, 2, 4}) {
+    if (name == "buckets-r" + std::to_string(rows)) {
+      index.search = SketchSearch::kBuckets;
+      index.band_rows = rows;
+      return Status::Ok();
+    }
+  }
+  return InvalidArgumentError("unknown search '" + name + "' (scan, buckets-r1, buckets-r2, buckets-r4)");
+}
+
+int RunOurs(const BenchArgs& args, const std::string& search, const std::vector<Photo>& photos, const QuerySet& q,
             std::map<int, Row>& rows) {
   PlaceDatabaseOptions options;
-  if (Status s = options.Validate(); !s.ok()) {
-    std::fprintf(stderr, "options: %s\n", s.message().c_str());
+  Status valid = ApplySearch(search, options.index);
+  if (valid.ok()) valid = options.Validate();
+  if (!valid.ok()) {
+    std::fprintf(stderr, "options: %s\n", valid.message().c_str());
     return 1;
   }
-  PlaceDatabase db(options);
-  std::unique_ptr<LandmarkIndex> shadow;
-  if (args.breakdown) shadow = std::make_unique<LandmarkIndex>(options.index);
-  const int n_photos = static_cast<int>(photos.size());
   std::vector<int> sizes = args.sizes;
   std::sort(sizes.begin(), sizes.end());
   const int total = sizes.back();
+  std::unique_ptr<MappedDescriptors> mapped;
+  if (!args.descriptor_dir.empty()) {
+    Result<std::unique_ptr<MappedDescriptors>> made =
+        MappedDescriptors::Create(args.descriptor_dir, DescriptorCapacity(photos, total));
+    if (!made.ok()) {
+      std::fprintf(stderr, "mapped descriptors: %s\n", made.status().message().c_str());
+      return 1;
+    }
+    mapped = std::move(*made);
+  }
+  PlaceDatabase db(options);
+  if (mapped) db.AdoptDescriptorMemory(mapped->memory());
+  std::unique_ptr<LandmarkIndex> shadow;
+  if (args.breakdown) shadow = std::make_unique<LandmarkIndex>(options.index);
   int filled = 0;
   int next_report = 1;
   const auto fill_start = Clock::now();
@@ -99,50 +158,54 @@ int RunOurs(const BenchArgs& args, const std::vector<Photo>& photos, const Query
   for (int size : sizes) {
     const auto segment_start = Clock::now();
     for (; filled < size; ++filled) {
-      const int i = filled;
-      Rng rng(StreamSeed(args.seed, kSceneSeed, static_cast<std::uint64_t>(i)));
-      const SceneDescription perturbed =
-          Perturb(photos[static_cast<std::size_t>(i % n_photos)].description, args.noise, rng);
-      Decision decision;
-      decision.scene = ToStoredScene(perturbed, RobotId{"bench-" + std::to_string(i % kRobots)},
-                                     i * kSecondsPerScene);
-      decision.scene.id = SceneId{i + 1};
-      const std::size_t n_objects = decision.scene.objects.size();
-      decision.index_object.assign(n_objects, true);
-      decision.landmark_of.reserve(n_objects);
-      for (std::size_t k = 0; k < n_objects; ++k) {
-        const ObjectKey key{decision.scene.id, static_cast<int>(k)};
-        decision.landmark_of.emplace_back(key, key);
+      Decision decision = SceneDecision(args, photos, filled);
+      for (StoredObject& o : decision.scene.objects) {
+        if (!mapped) continue;
+        Result<cv::Mat> view = mapped->Append(o.descriptors);
+        if (!view.ok()) {
+          std::fprintf(stderr, "mapped descriptors: %s\n", view.status().message().c_str());
+          return 1;
+        }
+        o.descriptors = *view;
       }
-      db.Restore(decision);
+      // The database's own copies (arena or mapping), so that the shadow shares them.
+      db.PrepareRestore(decision);
       if (shadow) {
-        for (std::size_t k = 0; k < n_objects; ++k) {
+        for (std::size_t k = 0; k < decision.scene.objects.size(); ++k) {
           shadow->Insert(ObjectKey{decision.scene.id, static_cast<int>(k)}, decision.scene.objects[k],
                          decision.scene.id);
         }
       }
+      db.Restore(std::move(decision));
       if (static_cast<long>(filled + 1) * 10 >= static_cast<long>(next_report) * total) {
-        std::fprintf(stderr, "  ours fill %d/%d (%d%%), %.1f s, RSS %.2f GB\n", filled + 1, total,
-                     next_report * 10, Ms(fill_start, Clock::now()) / 1000.0, Gb(RssBytes()));
+        if (mapped) mapped->ReleaseResidentPages();
+        std::fprintf(stderr, "  ours (%s) fill %d/%d (%d%%), %.1f s, RSS %.2f GB (anon %.2f)\n", search.c_str(),
+                     filled + 1, total, next_report * 10, Ms(fill_start, Clock::now()) / 1000.0, Gb(RssBytes()),
+                     Gb(RssAnonBytes()));
         ++next_report;
       }
     }
     fill_ms += Ms(segment_start, Clock::now());
+    if (mapped) mapped->ReleaseResidentPages();
     Row& row = rows[size];
     row.size = size;
     row.ours = true;
+    row.search = search;
     row.ours_fill_s = fill_ms / 1000.0;
-    row.ours_rss = RssBytes();
     row.stats = db.stats();
+    if (shadow) row.index_bytes = shadow->memory_bytes();
     // One untimed warm-up query (caches), as for the baseline.
     (void)db.Query(q.matched.front(), kMaxResults);
-    row.o = QueryOurs(db, q, n_photos);
+    row.o = QueryOurs(db, q, static_cast<int>(photos.size()));
+    row.ours_rss = RssBytes();
+    row.ours_rss_anon = RssAnonBytes();
+    row.ours_rss_file = RssFileBytes();
     if (shadow) {
       row.bm = Breakdown(*shadow, options, q.matched);
       row.bs = Breakdown(*shadow, options, q.shuffled);
     }
-    std::fprintf(stderr, "ours %d scenes: matched %.2f ms, unmatched %.2f / %.2f ms\n", size, row.o.matched_ms,
-                 row.o.corridor_ms, row.o.shuffled_ms);
+    std::fprintf(stderr, "ours (%s) %d scenes: matched %.2f ms (p99 %.2f), unmatched %.2f / %.2f ms\n",
+                 search.c_str(), size, row.o.matched_ms, row.o.matched_p99, row.o.corridor_ms, row.o.shuffled_ms);
   }
   return 0;
 }

@@ -24,6 +24,8 @@ std::size_t peak_before_reset = 0;
 }  // namespace
 
 std::size_t RssBytes() { return ProcStatusBytes("VmRSS"); }
+std::size_t RssAnonBytes() { return ProcStatusBytes("RssAnon"); }
+std::size_t RssFileBytes() { return ProcStatusBytes("RssFile"); }
 std::size_t PeakRssBytes() { return ProcStatusBytes("VmHWM"); }
 std::size_t OverallPeakRssBytes() { return std::max(peak_before_reset, PeakRssBytes()); }
 

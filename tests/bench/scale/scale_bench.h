@@ -37,6 +37,12 @@ struct BenchArgs {
   double baseline_budget_gb = 12.5;
   bool breakdown = true;
   bool skip_baseline = false;
+  // The searches inside the SIFT-count window measured one after another,
+  // each on a database of its own (ours_run.h, ParseSearch).
+  std::vector<std::string> searches = {"scan"};
+  // When set, the stored descriptors lie in a file mapping under this folder
+  // (mapped_descriptors.h) instead of anonymous memory.
+  std::string descriptor_dir;
   int opencv_threads = 1;
   std::string csv;
 };
@@ -46,6 +52,9 @@ struct Measure {
   double matched_ms = std::nan("");
   double corridor_ms = std::nan("");
   double shuffled_ms = std::nan("");
+  double matched_p99 = std::nan("");
+  double corridor_p99 = std::nan("");
+  double shuffled_p99 = std::nan("");
   int matched_hits = 0;       // top result is a scene of the query's photo
   int matched_found = 0;      // any result
   int corridor_found = 0;     // any result (false positives)
@@ -60,6 +69,8 @@ struct ProbeBreakdown {
   double to_stored_ms = std::nan("");  // ToStoredScene of the query (median)
   double window_per_probe = std::nan("");
   double verified_per_probe = std::nan("");
+  double sketches_per_probe = std::nan("");        // landmarks whose sketch was judged
+  double bucket_entries_per_probe = std::nan("");  // bucket entries read (bucket search)
   double candidates = std::nan("");    // scenes voted for (mean)
 };
 
@@ -67,9 +78,13 @@ struct Row {
   int size = 0;
   // ours
   bool ours = false;
+  std::string search;  // the search inside the window (BenchArgs::searches)
   Measure o;
   PlaceDatabaseStats stats;
   std::size_t ours_rss = 0;
+  std::size_t ours_rss_anon = 0;  // RssAnon: what the mapped descriptor file does not hold
+  std::size_t ours_rss_file = 0;  // RssFile: mapped file pages resident
+  std::size_t index_bytes = 0;    // the shadow landmark index's memory_bytes (range tree, sketches, buckets)
   double ours_fill_s = 0;
   // breakdown of ours (shadow index): matched and shuffled queries
   ProbeBreakdown bm, bs;

@@ -4,6 +4,7 @@
 //
 //   PLACEREC_DATA=/work/shared/data build/bin/placerec-bench-scale
 //   build/bin/placerec-bench-scale --sizes 1000,10000 --baseline-sizes 1000 --csv scale.csv
+//   build/bin/placerec-bench-scale --skip-baseline --searches scan,buckets-r1,buckets-r2 --descriptor-dir /tmp
 //
 // The 66 Strecha photos are described once (Pipeline, default options, and
 // SiftExtractor for each photo's full descriptor set). Synthetic scene i is
@@ -42,6 +43,7 @@
 #include "tests/bench/scale/report.h"
 #include "tests/bench/scale/scale_bench.h"
 #include "tests/bench/scale/scenes.h"
+#include "tests/bench/scale/search_report.h"
 
 namespace placerec::bench::scale {
 namespace {
@@ -57,9 +59,16 @@ int Run(const BenchArgs& args) {
       }
     }
   }
-  if (args.sizes.empty()) {
-    std::fprintf(stderr, "--sizes is empty\n");
+  if (args.sizes.empty() || args.searches.empty()) {
+    std::fprintf(stderr, "--sizes and --searches must not be empty\n");
     return 2;
+  }
+  for (const std::string& search : args.searches) {
+    LandmarkIndexOptions index;
+    if (Status s = ApplySearch(search, index); !s.ok()) {
+      std::fprintf(stderr, "%s\n", s.message().c_str());
+      return 2;
+    }
   }
   const PipelineOptions pipeline_options;
   if (Status s = pipeline_options.Validate(); !s.ok()) {
@@ -100,9 +109,29 @@ int Run(const BenchArgs& args) {
     if (int rc = RunBaseline(args, photos, q, rows); rc != 0) return rc;
   }
   ResetPeakRss();
-  if (int rc = RunOurs(args, photos, q, rows); rc != 0) return rc;
+  // One database per search, one after another (never two in memory); the
+  // first search's rows go beside the baseline's in the main tables.
+  std::map<std::string, std::map<int, Row>> rows_by_search;
+  for (const std::string& search : args.searches) {
+    if (int rc = RunOurs(args, search, photos, q, rows_by_search[search]); rc != 0) return rc;
+  }
   const std::size_t ours_peak = PeakRssBytes();
+  for (const auto& [size, r] : rows_by_search[args.searches.front()]) {
+    Row& row = rows[size];
+    const Row baseline = row;
+    row = r;
+    row.baseline = baseline.baseline;
+    row.baseline_note = baseline.baseline_note;
+    row.b = baseline.b;
+    row.baseline_bytes = baseline.baseline_bytes;
+    row.baseline_scenes = baseline.baseline_scenes;
+    row.baseline_rows = baseline.baseline_rows;
+    row.baseline_rss = baseline.baseline_rss;
+    row.baseline_peak = baseline.baseline_peak;
+    row.baseline_build_s = baseline.baseline_build_s;
+  }
   const int rc = Report(args, rows, q, photo_objects / np, photo_kept / np, photo_full / np);
+  ReportSearches(args.searches, rows_by_search, args.queries);
   std::printf("\npeak RSS of the phase filling ours (VmHWM): %.2f GB\n", Gb(ours_peak));
   std::printf("peak RSS (VmHWM over the whole run) %.2f GB; wall time %.1f s\n", Gb(OverallPeakRssBytes()),
               Ms(start, Clock::now()) / 1000.0);
@@ -137,6 +166,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_flag("--skip-baseline", args.skip_baseline, "measure ours only");
+  app.add_option("--searches", args.searches,
+                 "searches inside the SIFT-count window, each on its own database in turn: scan, buckets-r1, "
+                 "buckets-r2, buckets-r4 (the first also in the tables beside the baseline)")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--descriptor-dir", args.descriptor_dir,
+                 "keep the stored descriptors in a file mapping (an unlinked temporary file in this folder) "
+                 "instead of anonymous memory, as a rebuilt server does");
   app.add_option("--csv", args.csv, "write the rows to this CSV file");
   CLI11_PARSE(app, argc, argv);
   return placerec::bench::scale::Run(args);
