@@ -37,7 +37,10 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_option("--sketch-search", sketch_search,
                      "the search inside the count window: scan (every sketch) or buckets (LSH bands of the sketch)")
       ->check(CLI::IsMember({"scan", "buckets"}));
-  command.add_option("--band-rows", o.index.band_rows, "sketch entries a band of the bucket search: 1, 2 or 4")
+  command.add_option("--band-rows", o.index.band_rows, "sketch entries a band of the bucket search (1 to 4)")
+      ->capture_default_str();
+  command.add_option("--band-sketches", o.index.band_sketches,
+                     "MinHash sketches of 32 entries the bucket search's bands are cut from")
       ->capture_default_str();
   command.add_flag("--probe-all,!--probe-index-only", o.probe_with_all_objects,
                    "search the range tree with every salient object, not only the index objects");

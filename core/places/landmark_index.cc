@@ -33,7 +33,11 @@ Status LandmarkIndexOptions::Validate() const {
     return InvalidArgumentError("min_equal_entries must be in [1, 32]");
   }
   if (max_verified < 1) return InvalidArgumentError("max_verified must be >= 1");
-  if (band_rows != 1 && band_rows != 2 && band_rows != 4) return InvalidArgumentError("band_rows must be 1, 2 or 4");
+  if (band_rows < 1 || band_rows > 4) return InvalidArgumentError("band_rows must be in [1, 4]");
+  if (band_sketches < 1 || band_sketches > 8) return InvalidArgumentError("band_sketches must be in [1, 8]");
+  if ((band_sketches * kMinHashSize) % band_rows != 0) {
+    return InvalidArgumentError("band_rows must divide the band entries (32 x band_sketches)");
+  }
   return Status::Ok();
 }
 
@@ -43,14 +47,27 @@ LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options)
   // process, which the rebuild from storage relies on.
   std::mt19937_64 rng64(20091);
   for (std::uint64_t& m : sketch_multipliers_) m = rng64();
-  if (options_.search == SketchSearch::kBuckets) buckets_.emplace(options_.band_rows);
+  if (options_.search != SketchSearch::kBuckets) return;
+  band_multipliers_.resize(static_cast<std::size_t>(options_.band_sketches - 1));
+  for (MinHashSeeds& seeds : band_multipliers_) {
+    for (std::uint64_t& m : seeds) m = rng64();
+  }
+  buckets_.emplace(options_.band_rows, options_.band_sketches * kMinHashSize / options_.band_rows);
 }
 
-LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
+LandmarkIndex::Signature LandmarkIndex::SignatureOf(const cv::Mat& descriptors) const {
   // The (code slot, code) values of all descriptors.
   std::vector<std::uint32_t> codes;
   coder_.Append(descriptors, codes);
-  return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
+  Signature signature;
+  signature.sketch = MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
+  if (!buckets_) return signature;
+  signature.band_entries.assign(signature.sketch.begin(), signature.sketch.end());
+  for (const MinHashSeeds& seeds : band_multipliers_) {
+    const MinHashSketch more = MinHash(codes, seeds);
+    signature.band_entries.insert(signature.band_entries.end(), more.begin(), more.end());
+  }
+  return signature;
 }
 
 void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, SceneId scene) {
@@ -62,10 +79,13 @@ void LandmarkIndex::Insert(const LandmarkId& id, const StoredObject& object, Sce
   // keypoints are left out: matching a landmark reads descriptors only.
   landmark.object.descriptors = object.descriptors;
   landmark.scenes = {scene};
-  landmark.sketch = SketchOf(object.descriptors);
+  const Signature signature = SignatureOf(object.descriptors);
   slot_of_.emplace(id, slot);
-  tree_.Insert(object.sift_count(), TreeEntry{slot, landmark.sketch});
-  if (buckets_) buckets_->Insert(slot, landmark.sketch, object.sift_count());
+  tree_.Insert(object.sift_count(), TreeEntry{slot, signature.sketch});
+  if (buckets_) {
+    sketches_.push_back(signature.sketch);
+    buckets_->Insert(slot, signature.band_entries, object.sift_count());
+  }
 }
 
 void LandmarkIndex::AddScene(const LandmarkId& id, SceneId scene) {
@@ -105,13 +125,15 @@ LandmarkIndex::Scored LandmarkIndex::ScanWindow(const Sketch& query, int lo, int
 // buckets of its 32 / band_rows bands instead of the window. The range tree
 // is only asked how many landmarks the window holds (one visit a distinct
 // count, not a landmark).
-LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Sketch& query, int lo, int hi, bool counted) const {
+LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Signature& query, int lo, int hi, bool counted) const {
   long entries_read = 0;
-  const std::vector<SketchBuckets::Candidate> candidates = buckets_->Candidates(query, lo, hi, &entries_read);
+  const std::vector<SketchBuckets::Candidate> candidates =
+      buckets_->Candidates(query.band_entries, lo, hi, &entries_read);
+  const bool bands_are_entries = options_.band_rows == 1 && options_.band_sketches == 1;
   Scored scored;
   for (const SketchBuckets::Candidate& c : candidates) {
-    // With one row a band, a shared band is an equal entry.
-    const int equal = options_.band_rows == 1 ? c.shared_bands : EqualEntries(landmarks_[c.slot].sketch, query);
+    // With the sketch's own entries one a band, a shared band is an equal entry.
+    const int equal = bands_are_entries ? c.shared_bands : EqualEntries(sketches_[c.slot], query.sketch);
     if (equal >= options_.min_equal_entries) scored.push_back({equal, c.slot});
   }
   if (counted) {
@@ -129,9 +151,9 @@ LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Sketch& query, int lo, 
 // The landmarks of the window [lo, hi] worth verifying: most equal sketch
 // entries first, at least min_equal_entries, at most max_verified (every
 // one of the window when exhaustive).
-std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi, bool counted) const {
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Signature& query, int lo, int hi, bool counted) const {
   Scored scored = buckets_ && !options_.exhaustive ? SearchBuckets(query, lo, hi, counted)
-                                                   : ScanWindow(query, lo, hi, counted);
+                                                   : ScanWindow(query.sketch, lo, hi, counted);
   if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
     std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
                       [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
@@ -149,7 +171,7 @@ std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
   std::vector<LandmarkMatch> matches;
   if (query.sift_count() == 0) return matches;
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
-  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/true);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
   for (const std::uint32_t slot : shortlist) {
     const Landmark& landmark = landmarks_[slot];
@@ -176,7 +198,7 @@ LandmarkIndex::Probe LandmarkIndex::Explain(const StoredObject& query, const Lan
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
   const int n = landmarks_[it->second].object.sift_count();
   if (n < lo || n > hi) return Probe::kOutsideWindow;
-  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/false);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/false);
   return std::find(shortlist.begin(), shortlist.end(), it->second) == shortlist.end() ? Probe::kFiltered
                                                                                        : Probe::kShortlisted;
 }
@@ -194,7 +216,8 @@ std::size_t LandmarkIndex::memory_bytes() const {
     bytes += l.object.keypoints.capacity() * sizeof(cv::Point2f) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
-         tree_.size() * sizeof(TreeEntry) * 2 + (buckets_ ? buckets_->memory_bytes() : 0);
+         tree_.size() * sizeof(TreeEntry) * 2 + sketches_.capacity() * sizeof(Sketch) +
+         (buckets_ ? buckets_->memory_bytes() : 0);
 }
 
 LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {

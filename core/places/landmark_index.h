@@ -76,9 +76,14 @@ struct LandmarkIndexOptions {
   bool exhaustive = false;
   // The search inside the window (ignored when exhaustive).
   SketchSearch search = SketchSearch::kScan;
-  // Sketch entries a band with kBuckets: 1, 2 or 4. One row finds exactly the
+  // Sketch entries a band with kBuckets: 1 to 4. One row finds exactly the
   // scan's landmarks (an equal entry is a shared band).
   int band_rows = 2;
+  // MinHash sketches of 32 entries the bands are cut from with kBuckets: the
+  // first is the ranking sketch itself, the others come from further hash
+  // functions and serve the bands only (more bands, more chances for a weak
+  // match to share one).
+  int band_sketches = 2;
 
   Status Validate() const;
 };
@@ -134,7 +139,6 @@ class LandmarkIndex {
     LandmarkId id;
     StoredObject object;          // the founding object's descriptors only (shared, not copied)
     std::vector<SceneId> scenes;  // ascending
-    Sketch sketch{};              // for scoring the buckets' candidates
   };
   // What a range-tree leaf holds per landmark: the sketch sits in the leaf
   // itself so that scanning a window reads memory in order instead of
@@ -145,22 +149,30 @@ class LandmarkIndex {
     bool operator==(const TreeEntry& other) const { return slot == other.slot; }
   };
 
-  Sketch SketchOf(const cv::Mat& descriptors) const;
+  // What a search by an object, or filing it, needs of its descriptors: the
+  // sketch, and with kBuckets the entries its bands are cut from.
+  struct Signature {
+    Sketch sketch{};
+    std::vector<std::uint16_t> band_entries;  // band_sketches x 32; empty without buckets
+  };
+  Signature SignatureOf(const cv::Mat& descriptors) const;
   // `counted`: add to the probe counts (searches do, explanations do not).
-  std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi, bool counted) const;
+  std::vector<std::uint32_t> Shortlist(const Signature& query, int lo, int hi, bool counted) const;
   // (equal entries, slot) of the window's landmarks that Shortlist ranks: every
   // one with at least min_equal_entries (0 each when exhaustive), found by
   // the scan or by the buckets.
   using Scored = std::vector<std::pair<int, std::uint32_t>>;
   Scored ScanWindow(const Sketch& query, int lo, int hi, bool counted) const;
-  Scored SearchBuckets(const Sketch& query, int lo, int hi, bool counted) const;
+  Scored SearchBuckets(const Signature& query, int lo, int hi, bool counted) const;
 
   LandmarkIndexOptions options_;
   DescriptorCoder coder_;                                            // the descriptors' binary codes
   MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
+  std::vector<MinHashSeeds> band_multipliers_;  // the further ones of the bands (band_sketches - 1)
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
   std::optional<SketchBuckets> buckets_;  // with SketchSearch::kBuckets
   std::vector<Landmark> landmarks_;  // by slot
+  std::vector<Sketch> sketches_;     // by slot, with kBuckets: its candidates are scored here, 64 bytes each in a row
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
   mutable std::atomic<long> window_objects_{0};

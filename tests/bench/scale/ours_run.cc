@@ -115,14 +115,18 @@ Status ApplySearch(const std::string& name, LandmarkIndexOptions& index) {
     index.search = SketchSearch::kScan;
     return Status::Ok();
   }
-  for (const int rows : {1, 2, 4}) {
-    if (name == "buckets-r" + std::to_string(rows)) {
-      index.search = SketchSearch::kBuckets;
-      index.band_rows = rows;
-      return Status::Ok();
+  for (const int rows : {1, 2, 3, 4}) {
+    for (const int sketches : {1, 2, 3, 4}) {
+      const std::string bands = "buckets-r" + std::to_string(rows);
+      if (name == bands + "x" + std::to_string(sketches) || (sketches == 1 && name == bands)) {
+        index.search = SketchSearch::kBuckets;
+        index.band_rows = rows;
+        index.band_sketches = sketches;
+        return index.Validate();
+      }
     }
   }
-  return InvalidArgumentError("unknown search '" + name + "' (scan, buckets-r1, buckets-r2, buckets-r4)");
+  return InvalidArgumentError("unknown search '" + name + "' (scan, or buckets-rRxS: R rows a band, S sketches)");
 }
 
 int RunOurs(const BenchArgs& args, const std::string& search, const std::vector<Photo>& photos, const QuerySet& q,

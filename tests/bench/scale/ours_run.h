@@ -19,7 +19,8 @@
 namespace placerec::bench::scale {
 
 // Sets `index` to the named search inside the SIFT-count window: "scan", or
-// "buckets-r1", "buckets-r2", "buckets-r4" (the bucket search, 1, 2 or 4 rows a band).
+// "buckets-rR" / "buckets-rRxS" (the bucket search, R rows a band, bands cut
+// from S sketches of 32 entries; S = 1 when left out).
 Status ApplySearch(const std::string& name, LandmarkIndexOptions& index);
 
 // Fills rows[size] for every args.sizes with the named search; 0, or 1 after a message.

@@ -167,8 +167,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--skip-baseline", args.skip_baseline, "measure ours only");
   app.add_option("--searches", args.searches,
-                 "searches inside the SIFT-count window, each on its own database in turn: scan, buckets-r1, "
-                 "buckets-r2, buckets-r4 (the first also in the tables beside the baseline)")
+                 "searches inside the SIFT-count window, each on its own database in turn: scan, or buckets-rR[xS] "
+                 "(R rows a band, bands cut from S sketches; the first also in the tables beside the baseline)")
       ->delimiter(',')
       ->capture_default_str();
   app.add_option("--descriptor-dir", args.descriptor_dir,

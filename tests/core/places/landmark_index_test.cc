@@ -119,16 +119,21 @@ TEST(LandmarkIndex, BucketsWithTwoRowsABandStillFindStrongViews) {
   }
 }
 
-TEST(LandmarkIndexOptions, BandRowsMustDivideTheSketch) {
+TEST(LandmarkIndexOptions, BandRowsMustDivideTheBandEntries) {
   LandmarkIndexOptions options;
   for (const int rows : {1, 2, 4}) {
     options.band_rows = rows;
     EXPECT_TRUE(options.Validate().ok()) << rows;
   }
-  for (const int rows : {0, 3, 8}) {
+  for (const int rows : {0, 3, 5}) {
     options.band_rows = rows;
     EXPECT_FALSE(options.Validate().ok()) << rows;
   }
+  options.band_rows = 3;
+  options.band_sketches = 3;  // 96 entries, 32 bands of 3
+  EXPECT_TRUE(options.Validate().ok());
+  options.band_sketches = 0;
+  EXPECT_FALSE(options.Validate().ok());
 }
 
 }  // namespace

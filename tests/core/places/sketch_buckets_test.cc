@@ -4,11 +4,14 @@
 // after removals.
 #include "core/places/sketch_buckets.h"
 
+#include <algorithm>
 #include <map>
 #include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "core/places/min_hash.h"
 
 namespace placerec {
 namespace {
@@ -47,7 +50,7 @@ TEST_P(SketchBucketsTest, CandidatesEqualBruteForceBeforeAndAfterRemovals) {
   const int rows = GetParam();
   const int alphabet = rows == 1 ? 40 : rows == 2 ? 6 : 3;
   std::mt19937 rng(static_cast<unsigned>(100 + rows));
-  SketchBuckets buckets(rows);
+  SketchBuckets buckets(rows, kMinHashSize / rows);
   EXPECT_EQ(buckets.bands(), kMinHashSize / rows);
   std::map<std::uint32_t, Filed> filed;
   for (std::uint32_t slot = 0; slot < 500; ++slot) {
@@ -62,7 +65,8 @@ TEST_P(SketchBucketsTest, CandidatesEqualBruteForceBeforeAndAfterRemovals) {
       const int lo = static_cast<int>(rng() % 60);
       const int hi = lo + static_cast<int>(rng() % 50);
       long read = 0;
-      const std::vector<SketchBuckets::Candidate> got = buckets.Candidates(query, lo, hi, &read);
+      std::vector<SketchBuckets::Candidate> got = buckets.Candidates(query, lo, hi, &read);
+      std::sort(got.begin(), got.end(), [](const auto& a, const auto& b) { return a.slot < b.slot; });
       EXPECT_EQ(got, BruteForce(filed, query, lo, hi, rows)) << when << ", query " << q;
       EXPECT_GE(read, static_cast<long>(got.size()));
       nonempty += !got.empty();
@@ -83,7 +87,7 @@ INSTANTIATE_TEST_SUITE_P(RowsPerBand, SketchBucketsTest, testing::Values(1, 2, 4
 
 TEST(SketchBuckets, RemoveOfWhatWasNotFiledChangesNothing) {
   std::mt19937 rng(7);
-  SketchBuckets buckets(2);
+  SketchBuckets buckets(2, 16);
   const MinHashSketch a = RandomSketch(rng, 1000);
   MinHashSketch b = a;
   b[31] = static_cast<std::uint16_t>(a[31] + 1);  // one band differs
@@ -102,13 +106,14 @@ TEST(SketchBuckets, RemoveOfWhatWasNotFiledChangesNothing) {
 }
 
 TEST(SketchBuckets, KeepsToTheCountWindow) {
-  SketchBuckets buckets(1);
+  SketchBuckets buckets(1, 32);
   MinHashSketch s{};
   buckets.Insert(0, s, 19);
   buckets.Insert(1, s, 20);
   buckets.Insert(2, s, 40);
   buckets.Insert(3, s, 41);
-  const std::vector<SketchBuckets::Candidate> got = buckets.Candidates(s, 20, 40);
+  std::vector<SketchBuckets::Candidate> got = buckets.Candidates(s, 20, 40);
+  std::sort(got.begin(), got.end(), [](const auto& a, const auto& b) { return a.slot < b.slot; });
   ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0], (SketchBuckets::Candidate{1, 32}));
   EXPECT_EQ(got[1], (SketchBuckets::Candidate{2, 32}));
