@@ -74,15 +74,20 @@ struct LandmarkIndexOptions {
   // Verify every landmark of the window instead (the exhaustive reference the
   // signature is measured against; slow at fleet scale).
   bool exhaustive = false;
-  // The search inside the window (ignored when exhaustive).
-  SketchSearch search = SketchSearch::kScan;
+  // The search inside the window (ignored when exhaustive). The buckets:
+  // placerec-bench-scale at 100,000 scenes, the search and verification of
+  // a query object 2.2x faster than the scan (README "Query time at fleet
+  // scale"), castle-P30 and tour the same loop frames as the scan.
+  SketchSearch search = SketchSearch::kBuckets;
   // Sketch entries a band with kBuckets: 1 to 4. One row finds exactly the
-  // scan's landmarks (an equal entry is a shared band).
+  // scan's landmarks (an equal entry is a shared band) but reads more bucket
+  // entries than the window holds (543,000 against 483,000 at 100,000
+  // scenes); two rows read 21x fewer.
   int band_rows = 2;
   // MinHash sketches of 32 entries the bands are cut from with kBuckets: the
   // first is the ranking sketch itself, the others come from further hash
-  // functions and serve the bands only (more bands, more chances for a weak
-  // match to share one).
+  // functions and serve the bands only. Two rows a band from one sketch (16
+  // bands) lose 2 of tour's 24 loop frames; from two (32 bands) none.
   int band_sketches = 2;
 
   Status Validate() const;

@@ -200,7 +200,9 @@ int RunOurs(const BenchArgs& args, const std::string& search, const std::vector<
     if (shadow) row.index_bytes = shadow->memory_bytes();
     // One untimed warm-up query (caches), as for the baseline.
     (void)db.Query(q.matched.front(), kMaxResults);
+    const long faults = MajorFaults();
     row.o = QueryOurs(db, q, static_cast<int>(photos.size()));
+    row.query_major_faults = MajorFaults() - faults;
     row.ours_rss = RssBytes();
     row.ours_rss_anon = RssAnonBytes();
     row.ours_rss_file = RssFileBytes();

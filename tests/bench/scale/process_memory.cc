@@ -1,5 +1,7 @@
 #include "tests/bench/scale/process_memory.h"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <fstream>
 #include <string>
@@ -26,6 +28,11 @@ std::size_t peak_before_reset = 0;
 std::size_t RssBytes() { return ProcStatusBytes("VmRSS"); }
 std::size_t RssAnonBytes() { return ProcStatusBytes("RssAnon"); }
 std::size_t RssFileBytes() { return ProcStatusBytes("RssFile"); }
+long MajorFaults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_majflt;
+}
 std::size_t PeakRssBytes() { return ProcStatusBytes("VmHWM"); }
 std::size_t OverallPeakRssBytes() { return std::max(peak_before_reset, PeakRssBytes()); }
 

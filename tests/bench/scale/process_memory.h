@@ -10,6 +10,7 @@ namespace placerec::bench::scale {
 std::size_t RssBytes();
 std::size_t RssAnonBytes();  // anonymous memory resident
 std::size_t RssFileBytes();  // file-backed pages mapped and resident
+long MajorFaults();          // page faults that read from disk so far (getrusage)
 std::size_t PeakRssBytes();
 // The process's peak over every ResetPeakRss.
 std::size_t OverallPeakRssBytes();

@@ -84,7 +84,8 @@ struct Row {
   std::size_t ours_rss = 0;
   std::size_t ours_rss_anon = 0;  // RssAnon: what the mapped descriptor file does not hold
   std::size_t ours_rss_file = 0;  // RssFile: mapped file pages resident
-  std::size_t index_bytes = 0;    // the shadow landmark index's memory_bytes (range tree, sketches, buckets)
+  std::size_t index_bytes = 0;
+  long query_major_faults = 0;    // page faults that read from disk while the query sets ran    // the shadow landmark index's memory_bytes (range tree, sketches, buckets)
   double ours_fill_s = 0;
   // breakdown of ours (shadow index): matched and shuffled queries
   ProbeBreakdown bm, bs;

@@ -73,6 +73,7 @@ TEST(LandmarkIndex, BucketsWithOneRowABandShortlistWhatTheScanDoes) {
   LandmarkIndexOptions bucket_options = scan_options;
   bucket_options.search = SketchSearch::kBuckets;
   bucket_options.band_rows = 1;
+  bucket_options.band_sketches = 1;
   ASSERT_TRUE(bucket_options.Validate().ok());
   LandmarkIndex scan(scan_options);
   LandmarkIndex buckets(bucket_options);
