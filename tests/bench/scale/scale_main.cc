@@ -25,6 +25,7 @@
 // This file: the command line and the run in order. The scenes and queries
 // are made in scenes.*, the two databases measured in baseline_run.* and
 // ours_run.* (both through interleaved.h), the tables printed in report.*.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -63,7 +64,13 @@ int Run(const BenchArgs& args) {
     std::fprintf(stderr, "--sizes and --searches must not be empty\n");
     return 2;
   }
-  for (const std::string& search : args.searches) {
+  for (std::size_t i = 0; i < args.searches.size(); ++i) {
+    const std::string& search = args.searches[i];
+    if (std::find(args.searches.begin(), args.searches.begin() + static_cast<long>(i), search) !=
+        args.searches.begin() + static_cast<long>(i)) {
+      std::fprintf(stderr, "--searches names %s twice\n", search.c_str());
+      return 2;
+    }
     LandmarkIndexOptions index;
     if (Status s = ApplySearch(search, index); !s.ok()) {
       std::fprintf(stderr, "%s\n", s.message().c_str());
@@ -110,26 +117,14 @@ int Run(const BenchArgs& args) {
   }
   ResetPeakRss();
   // One database per search, one after another (never two in memory); the
-  // first search's rows go beside the baseline's in the main tables.
+  // first search fills the rows beside the baseline's in the main tables.
   std::map<std::string, std::map<int, Row>> rows_by_search;
   for (const std::string& search : args.searches) {
-    if (int rc = RunOurs(args, search, photos, q, rows_by_search[search]); rc != 0) return rc;
+    std::map<int, Row>& into = search == args.searches.front() ? rows : rows_by_search[search];
+    if (int rc = RunOurs(args, search, photos, q, into); rc != 0) return rc;
   }
+  rows_by_search[args.searches.front()] = rows;
   const std::size_t ours_peak = PeakRssBytes();
-  for (const auto& [size, r] : rows_by_search[args.searches.front()]) {
-    Row& row = rows[size];
-    const Row baseline = row;
-    row = r;
-    row.baseline = baseline.baseline;
-    row.baseline_note = baseline.baseline_note;
-    row.b = baseline.b;
-    row.baseline_bytes = baseline.baseline_bytes;
-    row.baseline_scenes = baseline.baseline_scenes;
-    row.baseline_rows = baseline.baseline_rows;
-    row.baseline_rss = baseline.baseline_rss;
-    row.baseline_peak = baseline.baseline_peak;
-    row.baseline_build_s = baseline.baseline_build_s;
-  }
   const int rc = Report(args, rows, q, photo_objects / np, photo_kept / np, photo_full / np);
   ReportSearches(args.searches, rows_by_search, args.queries);
   std::printf("\npeak RSS of the phase filling ours (VmHWM): %.2f GB\n", Gb(ours_peak));

@@ -33,7 +33,9 @@ void ReportSearches(const std::vector<std::string>& searches,
   for (const std::string& search : searches) {
     const auto it = rows_by_search.find(search);
     if (it == rows_by_search.end()) continue;
-    for (const auto& [size, r] : it->second) PrintRow(r, queries);
+    for (const auto& [size, r] : it->second) {
+      if (r.ours) PrintRow(r, queries);
+    }
   }
   std::printf("  found = matched queries whose first answer is a scene of their photo; false = unmatched queries "
               "(corridor, shuffled) answered at all;\n"
@@ -48,9 +50,14 @@ void ReportSearches(const std::vector<std::string>& searches,
   std::printf("\ngrowth of the matched query's median, smallest to largest size\n");
   for (const std::string& search : searches) {
     const auto it = rows_by_search.find(search);
-    if (it == rows_by_search.end() || it->second.size() < 2) continue;
-    const Row& first = it->second.begin()->second;
-    const Row& last = it->second.rbegin()->second;
+    if (it == rows_by_search.end()) continue;
+    std::vector<const Row*> measured;
+    for (const auto& [size, r] : it->second) {
+      if (r.ours) measured.push_back(&r);
+    }
+    if (measured.size() < 2) continue;
+    const Row& first = *measured.front();
+    const Row& last = *measured.back();
     std::printf("  %-11s %d -> %d scenes: matched %.2fx, unmatched (shuffled) %.2fx\n", search.c_str(), first.size,
                 last.size, last.o.matched_ms / first.o.matched_ms, last.o.shuffled_ms / first.o.shuffled_ms);
   }
