@@ -13,7 +13,7 @@ namespace placerec::cli {
 struct DatabaseFlags {
   PlaceDatabaseOptions options;
   std::string geometry_model = "homography";  // homography | fundamental
-  std::string sketch_search = "buckets";     // scan | buckets (LandmarkIndexOptions::search's default)
+  std::string sketch_search = "scan";        // scan | buckets (LandmarkIndexOptions::search's default)
 
   // Registers the flags on `command`.
   void Register(CLI::App& command);

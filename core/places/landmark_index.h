@@ -74,11 +74,12 @@ struct LandmarkIndexOptions {
   // Verify every landmark of the window instead (the exhaustive reference the
   // signature is measured against; slow at fleet scale).
   bool exhaustive = false;
-  // The search inside the window (ignored when exhaustive). The buckets:
-  // placerec-bench-scale at 100,000 scenes, the search and verification of
-  // a query object 2.2x faster than the scan (README "Query time at fleet
-  // scale"), castle-P30 and tour the same loop frames as the scan.
-  SketchSearch search = SketchSearch::kBuckets;
+  // The search inside the window (ignored when exhaustive). The scan: the
+  // buckets make a matched query's search 2.1x cheaper at 100,000 scenes and
+  // keep castle-P30's and tour's loop frames, but double the rebuild (13.3 s
+  // against 6.25 s at 100,000 scenes, over the 10 s goal; core/README.md
+  // "The search inside the window").
+  SketchSearch search = SketchSearch::kScan;
   // Sketch entries a band with kBuckets: 1 to 4. One row finds exactly the
   // scan's landmarks (an equal entry is a shared band) but reads more bucket
   // entries than the window holds (543,000 against 483,000 at 100,000

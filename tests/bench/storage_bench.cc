@@ -279,7 +279,7 @@ struct RebuildRow {
   int scenes = 0;
   std::int64_t file_bytes = 0;
   double fill_s = 0, open_s = 0, read_s = 0, rebuild_s = 0, first_touch_s = 0, counts_ms = 0;
-  double rebuild_scan_s = 0;  // the same rebuild with the scan inside the window (no sketch buckets)
+  double rebuild_buckets_s = 0;  // the same rebuild with the sketch buckets inside the window (SketchSearch::kBuckets)
   std::int64_t descriptors = 0;
   std::size_t memory_bytes = 0;
 };
@@ -329,12 +329,12 @@ Result<RebuildRow> MeasureRebuild(const SqliteStoreOptions& options, int scenes)
     if (read != report->objects) return InternalError("the two passes read different objects");
   }
   {
-    PlaceDatabaseOptions scan;
-    scan.index.search = SketchSearch::kScan;
-    PlaceDatabase database(scan);
+    PlaceDatabaseOptions buckets;
+    buckets.index.search = SketchSearch::kBuckets;
+    PlaceDatabase database(buckets);
     Result<RebuildReport> report = RebuildIndex(**store, database);
     if (!report.ok()) return report.status();
-    row.rebuild_scan_s = report->seconds;
+    row.rebuild_buckets_s = report->seconds;
   }
   row.first_touch_s = FirstTouchSeconds(row.memory_bytes);
   return row;
@@ -422,8 +422,8 @@ int Run(const BenchArgs& args) {
     }
     row->fill_s = fill_s;
     rebuilds.push_back(*row);
-    std::fprintf(stderr, "rebuilt %d scenes in %.2f s (read %.2f s; with the scan instead of the sketch buckets %.2f s)\n",
-                 size, row->rebuild_s, row->read_s, row->rebuild_scan_s);
+    std::fprintf(stderr, "rebuilt %d scenes in %.2f s (read %.2f s; with the sketch buckets %.2f s)\n", size,
+                 row->rebuild_s, row->read_s, row->rebuild_buckets_s);
   }
 
   std::printf("\nplacerec-bench-storage: %d photos perturbed (noise +-%d, seed %llu), %.1f objects, %.0f descriptors a "
