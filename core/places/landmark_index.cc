@@ -122,7 +122,7 @@ LandmarkIndex::Scored LandmarkIndex::ScanWindow(const Sketch& query, int lo, int
 // The same window, but only the landmarks sharing a band with the query are
 // judged: the buckets keep to the window by each entry's SIFT count (the
 // paper's "20~40 SIFT features" for a query of 30), so a query reads the
-// buckets of its 32 / band_rows bands instead of the window. The range tree
+// buckets of its 32 x band_sketches / band_rows bands instead of the window. The range tree
 // is only asked how many landmarks the window holds (one visit a distinct
 // count, not a landmark).
 LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Signature& query, int lo, int hi, bool counted) const {
