@@ -13,6 +13,12 @@ std::pair<int, int> CountWindow(int n, double w) {
           static_cast<int>(std::floor(n * (1.0 + w) + 1e-9))};
 }
 
+int EqualEntries(const MinHashSketch& a, const MinHashSketch& b) {
+  int equal = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) equal += a[k] == b[k];
+  return equal;
+}
+
 }  // namespace
 
 Status LandmarkIndexOptions::Validate() const {
@@ -27,6 +33,11 @@ Status LandmarkIndexOptions::Validate() const {
     return InvalidArgumentError("min_equal_entries must be in [1, 32]");
   }
   if (max_verified < 1) return InvalidArgumentError("max_verified must be >= 1");
+  if (band_rows < 1 || band_rows > 4) return InvalidArgumentError("band_rows must be in [1, 4]");
+  if (band_sketches < 1 || band_sketches > 8) return InvalidArgumentError("band_sketches must be in [1, 8]");
+  if ((band_sketches * kMinHashSize) % band_rows != 0) {
+    return InvalidArgumentError("band_rows must divide the band entries (32 x band_sketches)");
+  }
   return Status::Ok();
 }
 
@@ -36,13 +47,27 @@ LandmarkIndex::LandmarkIndex(const LandmarkIndexOptions& options)
   // process, which the rebuild from storage relies on.
   std::mt19937_64 rng64(20091);
   for (std::uint64_t& m : sketch_multipliers_) m = rng64();
+  if (options_.search != SketchSearch::kBuckets) return;
+  band_multipliers_.resize(static_cast<std::size_t>(options_.band_sketches - 1));
+  for (MinHashSeeds& seeds : band_multipliers_) {
+    for (std::uint64_t& m : seeds) m = rng64();
+  }
+  buckets_.emplace(options_.band_rows, options_.band_sketches * kMinHashSize / options_.band_rows);
 }
 
-LandmarkIndex::Sketch LandmarkIndex::SketchOf(const cv::Mat& descriptors) const {
+LandmarkIndex::Signature LandmarkIndex::SignatureOf(const cv::Mat& descriptors) const {
   // The (code slot, code) values of all descriptors.
   std::vector<std::uint32_t> codes;
   coder_.Append(descriptors, codes);
-  return MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
+  Signature signature;
+  signature.sketch = MinHash(codes, sketch_multipliers_);  // duplicates do not change a minimum: no need to sort them out
+  if (!buckets_) return signature;
+  signature.band_entries.assign(signature.sketch.begin(), signature.sketch.end());
+  for (const MinHashSeeds& seeds : band_multipliers_) {
+    const MinHashSketch more = MinHash(codes, seeds);
+    signature.band_entries.insert(signature.band_entries.end(), more.begin(), more.end());
+  }
+  return signature;
 }
 
 std::uint32_t LandmarkIndex::NewSlot() {
@@ -62,12 +87,21 @@ void LandmarkIndex::File(std::uint32_t slot, const ObjectKey& representative, co
   landmark.representative = representative;
   landmark.object = StoredObject{};
   landmark.object.descriptors = object.descriptors;
-  tree_.Insert(object.sift_count(), TreeEntry{slot, SketchOf(object.descriptors)});
+  const Signature signature = SignatureOf(object.descriptors);
+  tree_.Insert(object.sift_count(), TreeEntry{slot, signature.sketch});
+  if (buckets_) {
+    if (sketches_.size() <= slot) sketches_.resize(slot + 1);
+    sketches_[slot] = signature.sketch;
+    buckets_->Insert(slot, signature.band_entries, object.sift_count());
+  }
 }
 
 void LandmarkIndex::Unfile(std::uint32_t slot) {
   Landmark& landmark = landmarks_[slot];
-  tree_.Remove(landmark.object.sift_count(), TreeEntry{slot, {}});
+  const int sift_count = landmark.object.sift_count();
+  tree_.Remove(sift_count, TreeEntry{slot, {}});
+  // Its band entries again, from the descriptors it was filed with (still the representative's).
+  if (buckets_) buckets_->Remove(slot, SignatureOf(landmark.object.descriptors).band_entries, sift_count);
   landmark.object = StoredObject{};
 }
 
@@ -153,11 +187,10 @@ const std::vector<ObjectKey>& LandmarkIndex::MembersOf(const LandmarkId& id) con
   return it == slot_of_.end() ? kNone : landmarks_[it->second].members;
 }
 
-// The landmarks of the window [lo, hi] worth verifying: most equal sketch
-// entries first, at least min_equal_entries, at most max_verified (every
-// one of the window when exhaustive).
-std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo, int hi, bool counted) const {
-  std::vector<std::pair<int, std::uint32_t>> scored;  // (equal entries, slot)
+// Section III.B's search as the paper has it: every landmark of the
+// SIFT-count window [lo, hi] is looked at (here by its sketch).
+LandmarkIndex::Scored LandmarkIndex::ScanWindow(const Sketch& query, int lo, int hi, bool counted) const {
+  Scored scored;
   long in_window = 0;
   tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
     in_window += static_cast<long>(entries.size());
@@ -166,12 +199,52 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Sketch& query, int lo,
         scored.push_back({0, entry.slot});
         continue;
       }
-      int equal = 0;
-      for (std::size_t k = 0; k < query.size(); ++k) equal += entry.sketch[k] == query[k];
+      const int equal = EqualEntries(entry.sketch, query);
       if (equal >= options_.min_equal_entries) scored.push_back({equal, entry.slot});
     }
   });
-  if (counted) window_objects_ += in_window;
+  if (counted) {
+    window_objects_ += in_window;
+    sketches_compared_ += in_window;
+  }
+  return scored;
+}
+
+// The same window, but only the landmarks sharing a band with the query are
+// judged: the buckets keep to the window by each entry's SIFT count (the
+// paper's "20~40 SIFT features" for a query of 30), so a query reads the
+// buckets of its 32 x band_sketches / band_rows bands instead of the window. The range tree
+// is only asked how many landmarks the window holds (one visit a distinct
+// count, not a landmark).
+LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Signature& query, int lo, int hi, bool counted) const {
+  long entries_read = 0;
+  const std::vector<SketchBuckets::Candidate> candidates =
+      buckets_->Candidates(query.band_entries, lo, hi, &entries_read);
+  const bool bands_are_entries = options_.band_rows == 1 && options_.band_sketches == 1;
+  Scored scored;
+  for (const SketchBuckets::Candidate& c : candidates) {
+    // With the sketch's own entries one a band, a shared band is an equal entry.
+    const int equal = bands_are_entries ? c.shared_bands : EqualEntries(sketches_[c.slot], query.sketch);
+    if (equal >= options_.min_equal_entries) scored.push_back({equal, c.slot});
+  }
+  if (counted) {
+    long in_window = 0;
+    tree_.ForEachInRange(lo, hi, [&](int, std::span<const TreeEntry> entries) {
+      in_window += static_cast<long>(entries.size());
+    });
+    window_objects_ += in_window;
+    sketches_compared_ += static_cast<long>(candidates.size());
+    bucket_entries_ += entries_read;
+  }
+  return scored;
+}
+
+// The landmarks of the window [lo, hi] worth verifying: most equal sketch
+// entries first, at least min_equal_entries, at most max_verified (every
+// one of the window when exhaustive).
+std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Signature& query, int lo, int hi, bool counted) const {
+  Scored scored = buckets_ && !options_.exhaustive ? SearchBuckets(query, lo, hi, counted)
+                                                   : ScanWindow(query.sketch, lo, hi, counted);
   if (!options_.exhaustive && scored.size() > static_cast<std::size_t>(options_.max_verified)) {
     std::partial_sort(scored.begin(), scored.begin() + options_.max_verified, scored.end(),
                       [&](const auto& a, const auto& b) {
@@ -192,7 +265,7 @@ std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
   std::vector<LandmarkMatch> matches;
   if (query.sift_count() == 0) return matches;
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
-  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/true);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
   for (const std::uint32_t slot : shortlist) {
     const Landmark& landmark = landmarks_[slot];
@@ -219,7 +292,7 @@ LandmarkIndex::Probe LandmarkIndex::Explain(const StoredObject& query, const Lan
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
   const int n = landmarks_[it->second].object.sift_count();
   if (n < lo || n > hi) return Probe::kOutsideWindow;
-  const std::vector<std::uint32_t> shortlist = Shortlist(SketchOf(query.descriptors), lo, hi, /*counted=*/false);
+  const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/false);
   return std::find(shortlist.begin(), shortlist.end(), it->second) == shortlist.end() ? Probe::kFiltered
                                                                                        : Probe::kShortlisted;
 }
@@ -237,11 +310,13 @@ std::size_t LandmarkIndex::memory_bytes() const {
     bytes += l.members.capacity() * sizeof(ObjectKey) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
-         tree_.size() * sizeof(TreeEntry) * 2;
+         tree_.size() * sizeof(TreeEntry) * 2 + sketches_.capacity() * sizeof(Sketch) +
+         (buckets_ ? buckets_->memory_bytes() : 0);
 }
 
 LandmarkIndex::ProbeCounts LandmarkIndex::probe_counts() const {
-  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load()};
+  return ProbeCounts{queries_.load(), window_objects_.load(), verified_.load(), sketches_compared_.load(),
+                     bucket_entries_.load()};
 }
 
 }  // namespace placerec

@@ -30,7 +30,13 @@
 // only the landmarks with the most equal entries are then verified with the
 // ratio test. Ties in the shortlist go to the smaller landmark id, so the
 // answers do not depend on the order landmarks were filed in.
-// Thread-compatible: the caller serialises writers.
+//
+// Which landmarks of the window have their sketch compared is the search
+// option: the scan reads every sketch of the window (linear in the
+// landmarks: at 100,000 scenes half of them), the buckets (sketch_buckets.h)
+// read only the landmarks sharing a band of the query's sketch. Both then
+// rank by equal entries the same way. Thread-compatible: the caller
+// serialises writers.
 #pragma once
 
 #include <array>
@@ -46,9 +52,16 @@
 #include "core/places/min_hash.h"
 #include "core/places/object_matcher.h"
 #include "core/places/range_tree.h"
+#include "core/places/sketch_buckets.h"
 #include "core/status.h"
 
 namespace placerec {
+
+// How the landmarks of the SIFT-count window worth verifying are found.
+enum class SketchSearch {
+  kScan,     // every sketch of the window compared with the query's
+  kBuckets,  // only the landmarks sharing a band of the query's sketch (LSH banding)
+};
 
 struct LandmarkIndexOptions {
   // The window is +-this fraction of the query's SIFT count. The paper's
@@ -70,6 +83,22 @@ struct LandmarkIndexOptions {
   // Verify every landmark of the window instead (the exhaustive reference the
   // signature is measured against; slow at fleet scale).
   bool exhaustive = false;
+  // The search inside the window (ignored when exhaustive). The scan: the
+  // buckets make a matched query's search 2.1x cheaper at 100,000 scenes and
+  // keep castle-P30's and tour's loop frames, but double the rebuild (13.3 s
+  // against 6.25 s at 100,000 scenes, over the 10 s goal; core/README.md
+  // "The search inside the window").
+  SketchSearch search = SketchSearch::kScan;
+  // Sketch entries a band with kBuckets: 1 to 4. One row finds exactly the
+  // scan's landmarks (an equal entry is a shared band) but reads more bucket
+  // entries than the window holds (543,000 against 483,000 at 100,000
+  // scenes); two rows read 21x fewer.
+  int band_rows = 2;
+  // MinHash sketches of 32 entries the bands are cut from with kBuckets: the
+  // first is the ranking sketch itself, the others come from further hash
+  // functions and serve the bands only. Two rows a band from one sketch (16
+  // bands) lose 2 of tour's 24 loop frames; from two (32 bands) none.
+  int band_sketches = 2;
 
   Status Validate() const;
 };
@@ -131,6 +160,8 @@ class LandmarkIndex {
     long queries = 0;         // FindBest calls
     long window_objects = 0;  // landmarks in the count windows searched
     long verified = 0;        // landmarks compared descriptor by descriptor
+    long sketches_compared = 0;  // landmarks whose sketch was judged (the scan: the window)
+    long bucket_entries = 0;     // bucket entries read (kBuckets only)
   };
   ProbeCounts probe_counts() const;
 
@@ -153,25 +184,42 @@ class LandmarkIndex {
     bool operator==(const TreeEntry& other) const { return slot == other.slot; }
   };
 
-  Sketch SketchOf(const cv::Mat& descriptors) const;
   std::uint32_t NewSlot();
   void FileNew(const LandmarkId& id, const ObjectKey& member, const StoredObject& object);  // a landmark of one member
   void File(std::uint32_t slot, const ObjectKey& representative, const StoredObject& object);  // into the tree
   void Unfile(std::uint32_t slot);                                                          // out of the tree
   static void AddSorted(Landmark& landmark, const ObjectKey& member);
+  // What a search by an object, or filing it, needs of its descriptors: the
+  // sketch, and with kBuckets the entries its bands are cut from.
+  struct Signature {
+    Sketch sketch{};
+    std::vector<std::uint16_t> band_entries;  // band_sketches x 32; empty without buckets
+  };
+  Signature SignatureOf(const cv::Mat& descriptors) const;
   // `counted`: add to the probe counts (searches do, explanations do not).
-  std::vector<std::uint32_t> Shortlist(const Sketch& query, int lo, int hi, bool counted) const;
+  std::vector<std::uint32_t> Shortlist(const Signature& query, int lo, int hi, bool counted) const;
+  // (equal entries, slot) of the window's landmarks that Shortlist ranks: every
+  // one with at least min_equal_entries (0 each when exhaustive), found by
+  // the scan or by the buckets.
+  using Scored = std::vector<std::pair<int, std::uint32_t>>;
+  Scored ScanWindow(const Sketch& query, int lo, int hi, bool counted) const;
+  Scored SearchBuckets(const Signature& query, int lo, int hi, bool counted) const;
 
   LandmarkIndexOptions options_;
   DescriptorCoder coder_;                                            // the descriptors' binary codes
   MinHashSeeds sketch_multipliers_;                                  // the MinHash functions
+  std::vector<MinHashSeeds> band_multipliers_;  // the further ones of the bands (band_sketches - 1)
   RangeTree<TreeEntry> tree_;  // SIFT count -> landmarks with their sketches
+  std::optional<SketchBuckets> buckets_;  // with SketchSearch::kBuckets
   std::vector<Landmark> landmarks_;  // by slot
   std::vector<std::uint32_t> free_slots_;  // slots of removed landmarks, reused by Insert
+  std::vector<Sketch> sketches_;     // by slot, with kBuckets: its candidates are scored here, 64 bytes each in a row
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
   mutable std::atomic<long> window_objects_{0};
   mutable std::atomic<long> verified_{0};
+  mutable std::atomic<long> sketches_compared_{0};
+  mutable std::atomic<long> bucket_entries_{0};
 };
 
 }  // namespace placerec
