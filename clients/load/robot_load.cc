@@ -150,6 +150,8 @@ RobotTally RunUnaryRobot(placerec::v1::PlaceRecognition::Stub& stub, const Conne
   RobotTally tally;
   FrameSource source(run);
   const Schedule schedule(options, run);
+  // Closed loop too waits for the common start, from which the run's rate is measured.
+  if (SleepUnlessInterrupted(run.start - Clock::now())) return tally;
   for (long k = 0; MoreFramesWanted(options, k) && !Interrupted(); ++k) {
     if (options.open_loop()) {
       if (schedule.Due(k) >= run.end || SleepUnlessInterrupted(schedule.Due(k) - Clock::now())) break;

@@ -68,17 +68,26 @@ void Fill(const Fixture& f, LandmarkIndex& index) {
   }
 }
 
+LandmarkIndexOptions Scan() {
+  LandmarkIndexOptions options;
+  options.search = SketchSearch::kScan;
+  return options;
+}
+
+// One row a band from the ranking sketch: a shared band is an equal entry, the scan's own filter.
+LandmarkIndexOptions OneRowBuckets() {
+  LandmarkIndexOptions options = Scan();
+  options.search = SketchSearch::kBuckets;
+  options.band_rows = 1;
+  options.band_sketches = 1;
+  return options;
+}
+
 TEST(LandmarkIndex, BucketsWithOneRowABandShortlistWhatTheScanDoes) {
   const Fixture f = MakeFixture();
-  LandmarkIndexOptions scan_options;
-  scan_options.search = SketchSearch::kScan;
-  LandmarkIndexOptions bucket_options = scan_options;
-  bucket_options.search = SketchSearch::kBuckets;
-  bucket_options.band_rows = 1;
-  bucket_options.band_sketches = 1;
-  ASSERT_TRUE(bucket_options.Validate().ok());
-  LandmarkIndex scan(scan_options);
-  LandmarkIndex buckets(bucket_options);
+  ASSERT_TRUE(OneRowBuckets().Validate().ok());
+  LandmarkIndex scan(Scan());
+  LandmarkIndex buckets(OneRowBuckets());
   Fill(f, scan);
   Fill(f, buckets);
   const ObjectMatchOptions matching;
@@ -111,14 +120,9 @@ TEST(LandmarkIndex, BucketsWithOneRowABandShortlistWhatTheScanDoes) {
 // its founder goes; the buckets forget and refile as the tree does.
 TEST(LandmarkIndex, AfterRemovalsAndNewRepresentativesTheBucketsStillShortlistWhatTheScanDoes) {
   const Fixture f = MakeFixture();
-  LandmarkIndexOptions scan_options;
-  scan_options.search = SketchSearch::kScan;
-  LandmarkIndexOptions bucket_options = scan_options;
-  bucket_options.search = SketchSearch::kBuckets;
-  bucket_options.band_rows = 1;
-  bucket_options.band_sketches = 1;
-  LandmarkIndex scan(scan_options);
-  LandmarkIndex buckets(bucket_options);
+  ASSERT_TRUE(OneRowBuckets().Validate().ok());
+  LandmarkIndex scan(Scan());
+  LandmarkIndex buckets(OneRowBuckets());
   std::map<ObjectKey, const StoredObject*> objects;
   for (std::size_t i = 0; i < f.landmarks.size(); ++i) {
     objects[ObjectKey{SceneId{static_cast<std::int64_t>(i + 1)}, 0}] = &f.landmarks[i];
