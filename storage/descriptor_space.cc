@@ -11,7 +11,6 @@ struct DescriptorSpace::Statements {
   Statement erase;
   Statement before;
   Statement at;
-  Statement total;
 };
 
 DescriptorSpace::DescriptorSpace(std::unique_ptr<Statements> statements) : statements_(std::move(statements)) {}
@@ -26,13 +25,12 @@ Result<DescriptorSpace> DescriptorSpace::Prepare(const Connection& connection) {
       "DELETE FROM descriptor_free WHERE offset = ?1",
       "SELECT offset, bytes FROM descriptor_free WHERE offset < ?1 ORDER BY offset DESC LIMIT 1",
       "SELECT bytes FROM descriptor_free WHERE offset = ?1",
-      "SELECT coalesce(sum(bytes), 0) FROM descriptor_free",
   };
   Result<std::vector<Statement>> prepared = PrepareAll(connection, sql);
   if (!prepared.ok()) return prepared.status();
   std::vector<Statement>& s = *prepared;
   return DescriptorSpace(std::make_unique<Statements>(Statements{
-      std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]), std::move(s[4]), std::move(s[5])}));
+      std::move(s[0]), std::move(s[1]), std::move(s[2]), std::move(s[3]), std::move(s[4])}));
 }
 
 Status DescriptorSpace::Insert(std::int64_t offset, std::int64_t bytes) {
@@ -96,13 +94,6 @@ Status DescriptorSpace::Free(std::int64_t offset, std::int64_t bytes) {
     bytes += before_bytes;
   }
   return Insert(offset, bytes);
-}
-
-Result<std::int64_t> DescriptorSpace::FreeBytes() {
-  StatementUse total(statements_->total);
-  Result<bool> row = total.Step();
-  if (!row.ok()) return row.status();
-  return total.Int64(0);
 }
 
 }  // namespace placerec::storage

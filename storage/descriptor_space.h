@@ -39,9 +39,6 @@ class DescriptorSpace {
   // The extent [offset, offset + bytes) holds no committed row any more.
   Status Free(std::int64_t offset, std::int64_t bytes);
 
-  // Bytes in free extents.
-  Result<std::int64_t> FreeBytes();
-
  private:
   struct Statements;
   explicit DescriptorSpace(std::unique_ptr<Statements> statements);

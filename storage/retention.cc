@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 namespace placerec {
+namespace {
 
 Status ValidateSelection(const SceneSelection& selection) {
   if (selection.robot && selection.robot->value.empty()) return InvalidArgumentError("the robot name is empty");
@@ -20,6 +21,8 @@ Status ValidateSelection(const SceneSelection& selection) {
   }
   return Status::Ok();
 }
+
+}  // namespace
 
 Result<ScenesDeleted> SceneRetention::RemoveAndDelete(std::vector<SceneId> ids) {
   database_.Remove(ids);

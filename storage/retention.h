@@ -55,7 +55,4 @@ class SceneRetention {
   Counts counts_;              // guarded by counts_mutex_
 };
 
-// The check Forget makes, for callers that validate before queueing.
-Status ValidateSelection(const SceneSelection& selection);
-
 }  // namespace placerec

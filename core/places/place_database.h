@@ -397,6 +397,7 @@ class PlaceDatabase {
   double Uniqueness(const SceneEntry& entry, const std::set<SceneId>& leaving) const;
   void ForgetInRobot(const StoredScene& scene, Removal& removal);
   static std::size_t SceneBytes(const StoredScene& scene);
+  std::size_t MemoryBytesLocked() const;  // memory_bytes() with mutex_ held
   const StoredObject* LandmarkObject(const LandmarkId& id) const;  // its representative, or the object itself
   void RememberBestLoop(const Decision& decision, RobotState& robot) const;
   void ConsiderRehearsal(Decision& decision, const StoredScene& earlier, int correspondences) const;

@@ -39,6 +39,10 @@ std::size_t PlaceDatabase::SceneBytes(const StoredScene& scene) {
 
 std::size_t PlaceDatabase::memory_bytes() const {
   std::shared_lock lock(mutex_);
+  return MemoryBytesLocked();
+}
+
+std::size_t PlaceDatabase::MemoryBytesLocked() const {
   return scene_bytes_ + landmarks_.size() * kLandmarkBytes + landmark_of_.size() * kIndexObjectBytes;
 }
 
@@ -102,7 +106,7 @@ std::vector<SceneId> PlaceDatabase::SelectEvictions() const {
   if (!limits.enabled()) return victims;
   std::shared_lock lock(mutex_);
   std::size_t scenes = scenes_.size();
-  std::size_t bytes = scene_bytes_ + landmarks_.size() * kLandmarkBytes + landmark_of_.size() * kIndexObjectBytes;
+  std::size_t bytes = MemoryBytesLocked();
   if (!((limits.max_scenes > 0 && scenes > limits.max_scenes) ||
         (limits.max_index_bytes > 0 && bytes > limits.max_index_bytes))) {
     return victims;

@@ -68,6 +68,16 @@ void Fill(const Fixture& f, LandmarkIndex& index) {
   }
 }
 
+// The same landmarks with the same correspondences, in the same order.
+void ExpectSameMatches(const std::vector<LandmarkMatch>& expected, const std::vector<LandmarkMatch>& got,
+                       std::size_t query) {
+  ASSERT_EQ(got.size(), expected.size()) << "query " << query;
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].id, expected[k].id) << "query " << query << " match " << k;
+    EXPECT_EQ(got[k].correspondences, expected[k].correspondences) << "query " << query << " match " << k;
+  }
+}
+
 LandmarkIndexOptions Scan() {
   LandmarkIndexOptions options;
   options.search = SketchSearch::kScan;
@@ -94,12 +104,7 @@ TEST(LandmarkIndex, BucketsWithOneRowABandShortlistWhatTheScanDoes) {
   int matched_queries = 0;
   for (std::size_t q = 0; q < f.queries.size(); ++q) {
     const std::vector<LandmarkMatch> expected = scan.FindAll(f.queries[q], matching);
-    const std::vector<LandmarkMatch> got = buckets.FindAll(f.queries[q], matching);
-    ASSERT_EQ(got.size(), expected.size()) << "query " << q;
-    for (std::size_t k = 0; k < got.size(); ++k) {
-      EXPECT_EQ(got[k].id, expected[k].id) << "query " << q << " match " << k;
-      EXPECT_EQ(got[k].correspondences, expected[k].correspondences) << "query " << q << " match " << k;
-    }
+    ExpectSameMatches(expected, buckets.FindAll(f.queries[q], matching), q);
     matched_queries += !expected.empty();
     for (std::size_t i = 0; i < f.landmarks.size(); ++i) {
       const LandmarkId id{SceneId{static_cast<std::int64_t>(i + 1)}, 0};
@@ -151,13 +156,9 @@ TEST(LandmarkIndex, AfterRemovalsAndNewRepresentativesTheBucketsStillShortlistWh
   EXPECT_EQ(buckets.size(), scan.size());
   const ObjectMatchOptions matching;
   for (std::size_t q = 0; q < f.queries.size(); ++q) {
-    const std::vector<LandmarkMatch> expected = scan.FindAll(f.queries[q], matching);
     const std::vector<LandmarkMatch> got = buckets.FindAll(f.queries[q], matching);
-    ASSERT_EQ(got.size(), expected.size()) << "query " << q;
-    for (std::size_t k = 0; k < got.size(); ++k) {
-      EXPECT_EQ(got[k].id, expected[k].id) << "query " << q << " match " << k;
-      EXPECT_EQ(gone.count(got[k].id), 0u) << "a removed landmark was found";
-    }
+    ExpectSameMatches(scan.FindAll(f.queries[q], matching), got, q);
+    for (const LandmarkMatch& match : got) EXPECT_EQ(gone.count(match.id), 0u) << "a removed landmark was found";
   }
 }
 
