@@ -53,7 +53,8 @@ struct RobotRun {
 
 // Streams the robot's frames from the first unacknowledged one until all
 // are acknowledged, reconnecting whenever the stream breaks.
-void StreamUntilAcknowledged(const ServerAddress& server, RobotRun& run) {
+// `answers` counts the frames answered, for the killer to pace itself by.
+void StreamUntilAcknowledged(const ServerAddress& server, RobotRun& run, std::atomic<int>& answers) {
   std::size_t next = 0;
   while (next < run.frames.size()) {
     auto stub = Connect(server.Get());
@@ -68,6 +69,7 @@ void StreamUntilAcknowledged(const ServerAddress& server, RobotRun& run) {
         if (!stored && !already) break;  // UNAVAILABLE while shutting down: resend later
         if (stored) run.acknowledged_scenes.insert(result.result().scene_id());
         run.already_stored += already;
+        ++answers;
         acknowledged = next + static_cast<std::size_t>(result.sequence()) + 1;
       }
     });
@@ -154,18 +156,34 @@ TEST(Kill, TwentySigkillsWhileStreamingLoseNothingAcknowledged) {
 
   std::vector<std::thread> robots;
   std::atomic<int> finished{0};
+  std::atomic<int> answers{0};
   // One robot after the other: with both at once the interleaving (which
   // differs from run to run, kills or not) changes which candidates step 5
   // compares, so there would be no single run without kills to compare with.
   robots.emplace_back([&] {
-    for (RobotRun& run : runs) StreamUntilAcknowledged(address, run);
+    for (RobotRun& run : runs) StreamUntilAcknowledged(address, run, answers);
     finished = static_cast<int>(runs.size());
   });
+  // Each server lives until it has answered one frame, then for a random
+  // time, but not past its second answer: so every kill lands at a random
+  // moment of a frame's work, the run always advances, and 20 kills need at
+  // most 40 of the 55 frames on a machine of any speed.
   std::mt19937 random(20261215);
-  std::uniform_int_distribution<int> wait_ms(150, 900);
+  std::uniform_int_distribution<int> wait_ms(0, 400);
+  const auto answers_reach = [&](int count, std::chrono::milliseconds limit) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (answers < count && finished < static_cast<int>(runs.size()) && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return answers >= count;
+  };
   int kills = 0;
   while (kills < kKills && finished < static_cast<int>(runs.size())) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms(random)));
+    const int answered = answers;
+    ASSERT_TRUE(answers_reach(answered + 1, std::chrono::seconds(60)) || finished == static_cast<int>(runs.size()))
+        << "no frame answered within 60 s of a restart";
+    answers_reach(answered + 2, std::chrono::milliseconds(wait_ms(random)));
+    if (finished == static_cast<int>(runs.size())) break;
     server->Kill();
     ++kills;
     server = std::make_unique<ServerProcess>();
