@@ -33,6 +33,7 @@ void WriteLimits(JsonWriter& json, const placerec::v1::Limits& limits) {
   json.Key("max_message_bytes").Integer(limits.max_message_bytes());
   json.Key("max_image_side").Integer(limits.max_image_side());
   json.Key("max_image_pixels").Integer(limits.max_image_pixels());
+  json.Key("max_full_decode_pixels").Integer(limits.max_full_decode_pixels());
   json.EndObject();
 }
 

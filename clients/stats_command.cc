@@ -40,9 +40,10 @@ void PrintText(const std::string& address, const placerec::v1::GetStatsResponse&
               max_scenes.c_str(), max_bytes.c_str(), static_cast<long long>(r.evicted_scenes()),
               static_cast<long long>(r.evictions()), static_cast<long long>(r.forgotten_scenes()),
               static_cast<long long>(r.deleted_loops()));
-  std::printf("  limits: message %lld bytes, image side %d px, %lld pixels\n",
+  std::printf("  limits: message %lld bytes, image side %d px, %lld pixels (%lld for PNG and progressive JPEG)\n",
               static_cast<long long>(s.limits().max_message_bytes()), s.limits().max_image_side(),
-              static_cast<long long>(s.limits().max_image_pixels()));
+              static_cast<long long>(s.limits().max_image_pixels()),
+              static_cast<long long>(s.limits().max_full_decode_pixels()));
 }
 
 int RunStats(const StatsArgs& args) {

@@ -6,6 +6,9 @@
 add_library(placerec_core
   status.cc
   image_decode.cc
+  png_rows.cc
+  png_deflate.cc
+  block_averager.cc
   sift.cc
   sequence.cc
   evaluation.cc
@@ -14,7 +17,12 @@ add_library(placerec_core
 )
 target_include_directories(placerec_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(placerec_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(placerec_core PUBLIC ${OpenCV_LIBS})
+# libpng and libdeflate directly: core/png_rows.h decodes a large PNG a
+# row at a time, core/png_deflate.h the common 8-bit ones in one inflate.
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+target_link_libraries(placerec_core PUBLIC ${OpenCV_LIBS} PRIVATE PNG::PNG PkgConfig::LIBDEFLATE)
 target_compile_options(placerec_core PRIVATE ${PLACEREC_WARNINGS})
 
 add_subdirectory(segmentation)

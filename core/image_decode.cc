@@ -10,6 +10,9 @@
 #include <string_view>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/png_rows.h"
 
 namespace placerec {
 namespace {
@@ -89,9 +92,14 @@ std::string HexByte(std::uint8_t value) {
   return {'0', 'x', kDigits[value >> 4], kDigits[value & 0xF]};
 }
 
+// SOF2, 6, 10 and 14: progressive DCT (Huffman or arithmetic, sequential or differential).
+bool IsProgressiveFrame(std::uint8_t marker) {
+  return marker == 0xC2 || marker == 0xC6 || marker == 0xCA || marker == 0xCE;
+}
+
 // Reads height and width from the SOF segment whose length field is at `pos`.
 // SOF layout after the marker: length(2) precision(1) height(2) width(2) components(1).
-Result<ImageHeader> ReadJpegFrameHeader(Bytes bytes, std::size_t pos, std::uint16_t length) {
+Result<ImageHeader> ReadJpegFrameHeader(Bytes bytes, std::size_t pos, std::uint16_t length, std::uint8_t marker) {
   constexpr std::uint16_t kMinSofLength = 8;
   if (length < kMinSofLength) {
     return InvalidArgumentError("malformed JPEG: SOF segment is " + std::to_string(length) +
@@ -101,6 +109,7 @@ Result<ImageHeader> ReadJpegFrameHeader(Bytes bytes, std::size_t pos, std::uint1
   header.format = ImageFormat::kJpeg;
   header.height = ReadBigEndian16(bytes, pos + 3);
   header.width = ReadBigEndian16(bytes, pos + 5);
+  header.progressive = IsProgressiveFrame(marker);
   // A zero height means "given later by a DNL marker", which libjpeg does not
   // support; a zero width is simply invalid.
   if (header.width == 0 || header.height == 0) {
@@ -149,7 +158,7 @@ Result<ImageHeader> ReadJpegHeader(Bytes bytes) {
                                   std::to_string(length) + " bytes, only " +
                                   std::to_string(bytes.size() - pos) + " remain");
     }
-    if (IsStartOfFrame(marker)) return ReadJpegFrameHeader(bytes, pos, length);
+    if (IsStartOfFrame(marker)) return ReadJpegFrameHeader(bytes, pos, length, marker);
     pos += length;
   }
 }
@@ -207,24 +216,6 @@ std::string SizeText(const ImageHeader& header) {
   return std::to_string(header.width) + "x" + std::to_string(header.height);
 }
 
-Status CheckDeclaredSize(const ImageHeader& header, const ImageLimits& limits) {
-  if (header.width > limits.max_side || header.height > limits.max_side) {
-    return InvalidArgumentError("declared size " + SizeText(header) + " exceeds the limit of " +
-                                std::to_string(limits.max_side) + " per side");
-  }
-  if (header.width < limits.min_side || header.height < limits.min_side) {
-    return InvalidArgumentError("declared size " + SizeText(header) + " is below the minimum of " +
-                                std::to_string(limits.min_side) + " per side");
-  }
-  const std::int64_t pixels = std::int64_t{header.width} * header.height;
-  if (pixels > limits.max_pixels) {
-    return InvalidArgumentError("declared size " + SizeText(header) + " is " +
-                                std::to_string(pixels) + " pixels, over the limit of " +
-                                std::to_string(limits.max_pixels));
-  }
-  return Status::Ok();
-}
-
 Status CheckComplete(Bytes bytes, ImageFormat format) {
   if (format == ImageFormat::kJpeg && !EndsWithJpegEoi(bytes)) {
     return InvalidArgumentError("truncated JPEG: the data does not end with an EOI marker");
@@ -252,6 +243,8 @@ int ImreadFlags(int reduction) {
   return color | cv::IMREAD_IGNORE_ORIENTATION;
 }
 
+int DivideRoundingUp(int value, int divisor) { return (value + divisor - 1) / divisor; }
+
 // OpenCV may throw (for example on allocation failure inside a decoder), and an
 // exception must not escape into the gRPC handler.
 Result<cv::Mat> DecodeWithOpenCv(Bytes bytes, ImageFormat format, int reduction) {
@@ -274,7 +267,22 @@ Result<cv::Mat> DecodeWithOpenCv(Bytes bytes, ImageFormat format, int reduction)
   return image;
 }
 
-int DivideRoundingUp(int value, int divisor) { return (value + divisor - 1) / divisor; }
+// A PNG row by row at 1/reduction; an interlaced one (Adam7 scatters each
+// row over seven passes) whole through OpenCV, then brought to the same size.
+Result<cv::Mat> DecodePng(Bytes bytes, int reduction) {
+  if (!IsInterlacedPng(bytes)) return DecodePngRows(bytes, reduction);
+  Result<cv::Mat> whole = DecodeWithOpenCv(bytes, ImageFormat::kPng, 1);
+  if (!whole.ok() || reduction == 1) return whole;
+  cv::Mat reduced;
+  try {
+    cv::resize(*whole, reduced,
+               cv::Size(DivideRoundingUp(whole->cols, reduction), DivideRoundingUp(whole->rows, reduction)), 0, 0,
+               cv::INTER_AREA);
+  } catch (const cv::Exception& e) {
+    return InternalError(std::string("could not reduce the interlaced PNG: ") + e.what());
+  }
+  return reduced;
+}
 
 // What CheckAndDecode aims at: no reduction, or the bound of the analysis.
 struct DecodeTarget {
@@ -301,7 +309,8 @@ Result<cv::Mat> CheckAndDecode(Bytes bytes, const ImageLimits& limits, DecodeTar
           ? 1
           : DecodeReduction(*header, BoundedSize(cv::Size(header->width, header->height), target.max_side,
                                                  target.max_pixels, limits.min_side));
-  Result<cv::Mat> image = DecodeWithOpenCv(bytes, header->format, reduction);
+  Result<cv::Mat> image = header->format == ImageFormat::kPng ? DecodePng(bytes, reduction)
+                                                               : DecodeWithOpenCv(bytes, header->format, reduction);
   if (!image.ok()) return image;
   if (image->cols != DivideRoundingUp(header->width, reduction) ||
       image->rows != DivideRoundingUp(header->height, reduction)) {
@@ -326,16 +335,49 @@ Status ImageLimits::Validate() const {
   if (max_side <= 0) return InvalidArgumentError("max_side must be positive");
   if (min_side <= 0) return InvalidArgumentError("min_side must be positive");
   if (max_pixels <= 0) return InvalidArgumentError("max_pixels must be positive");
+  if (max_full_decode_pixels <= 0) return InvalidArgumentError("max_full_decode_pixels must be positive");
   if (min_side > max_side) {
     return InvalidArgumentError("min_side " + std::to_string(min_side) + " exceeds max_side " +
                                 std::to_string(max_side));
   }
   // Otherwise no image could pass: the smallest accepted one is min_side^2.
-  if (std::int64_t{min_side} * min_side > max_pixels) {
-    return InvalidArgumentError("max_pixels " + std::to_string(max_pixels) +
-                                " is below min_side squared (" + std::to_string(min_side) + "^2)");
+  for (const auto& [name, pixels] : {std::pair{"max_pixels", max_pixels},
+                                      std::pair{"max_full_decode_pixels", max_full_decode_pixels}}) {
+    if (std::int64_t{min_side} * min_side > pixels) {
+      return InvalidArgumentError(std::string(name) + " " + std::to_string(pixels) + " is below min_side squared (" +
+                                  std::to_string(min_side) + "^2)");
+    }
   }
   return Status::Ok();
+}
+
+Status CheckDeclaredSize(const ImageHeader& header, const ImageLimits& limits) {
+  if (header.width > limits.max_side || header.height > limits.max_side) {
+    return InvalidArgumentError("declared size " + SizeText(header) + " exceeds the limit of " +
+                                std::to_string(limits.max_side) + " per side");
+  }
+  if (header.width < limits.min_side || header.height < limits.min_side) {
+    return InvalidArgumentError("declared size " + SizeText(header) + " is below the minimum of " +
+                                std::to_string(limits.min_side) + " per side");
+  }
+  const std::int64_t pixels = std::int64_t{header.width} * header.height;
+  if (pixels > limits.max_pixels) {
+    return InvalidArgumentError("declared size " + SizeText(header) + " is " +
+                                std::to_string(pixels) + " pixels, over the limit of " +
+                                std::to_string(limits.max_pixels));
+  }
+  if (DecodedAtFullCost(header) && pixels > limits.max_full_decode_pixels) {
+    return InvalidArgumentError("declared size " + SizeText(header) + " is " + std::to_string(pixels) +
+                                " pixels, over the limit of " + std::to_string(limits.max_full_decode_pixels) +
+                                " for a " + (header.format == ImageFormat::kPng ? "PNG" : "progressive JPEG") +
+                                ", which costs its full size to decode (a baseline JPEG may have " +
+                                std::to_string(limits.max_pixels) + ")");
+  }
+  return Status::Ok();
+}
+
+bool DecodedAtFullCost(const ImageHeader& header) {
+  return header.format == ImageFormat::kPng || header.progressive;
 }
 
 Result<ImageHeader> ReadImageHeader(Bytes bytes) {
@@ -363,7 +405,10 @@ cv::Size BoundedSize(cv::Size full, int max_side, std::int64_t max_pixels, int m
 }
 
 int DecodeReduction(const ImageHeader& header, cv::Size target) {
-  if (header.format != ImageFormat::kJpeg) return 1;
+  if (header.format == ImageFormat::kPng) {
+    if (target.width <= 0 || target.height <= 0) return 1;
+    return std::max(1, std::min(header.width / target.width, header.height / target.height));
+  }
   for (const int reduction : {8, 4, 2}) {
     if (DivideRoundingUp(header.width, reduction) >= target.width &&
         DivideRoundingUp(header.height, reduction) >= target.height) {

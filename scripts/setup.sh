@@ -3,6 +3,9 @@
 # Idempotent and non-interactive; run as root (or through sudo).
 # libcpp-httplib-dev: the web view's HTTP server (server/web_server.h);
 # chromium and a font: the web view's browser test (tests/web/), headless.
+# libpng-dev, libdeflate-dev: core/png_rows.h reads a large PNG a row at a
+# time (libpng directly; OpenCV's reader holds the whole frame), the common
+# 8-bit ones inflated by libdeflate (core/png_deflate.h).
 # python3-h2: the HTTP/2 rapid-reset client of the abuse tests (tests/abuse/).
 # nginx: the proxy in front that bounds connection abuse (docker/nginx/), run
 # by the abuse tests on a port and prefix of their own (the package's own
@@ -12,7 +15,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
-  libopencv-dev libopencv-contrib-dev
+  libopencv-dev libopencv-contrib-dev libpng-dev libdeflate-dev
   libeigen3-dev libsuitesparse-dev
   libsqlite3-dev sqlite3
   libspdlog-dev libcli11-dev

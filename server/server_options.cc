@@ -69,6 +69,10 @@ void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--max-image-side", o.pipeline.limits.max_side, "Largest image width or height")
       ->capture_default_str();
   app.add_option("--max-image-pixels", o.pipeline.limits.max_pixels, "Largest width x height")->capture_default_str();
+  app.add_option("--max-full-decode-pixels", o.pipeline.limits.max_full_decode_pixels,
+                 "Largest width x height of a PNG or progressive JPEG, whose decode costs every pixel (a baseline "
+                 "JPEG is decoded at a reduced scale)")
+      ->capture_default_str();
   app.add_option("--max-future-skew", o.max_future_skew_s, "Seconds a capture time may be ahead of the server clock")
       ->capture_default_str();
   app.add_option("--watch-buffer", o.watch_buffer, "Loops a slow watcher may fall behind")->capture_default_str();

@@ -203,6 +203,7 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServer
     limits->set_max_message_bytes(context_.max_message_bytes);
     limits->set_max_image_side(context_.limits.image.max_side);
     limits->set_max_image_pixels(context_.limits.image.max_pixels);
+    limits->set_max_full_decode_pixels(context_.limits.image.max_full_decode_pixels);
     response->set_version(PLACEREC_VERSION);
   }
   FinishUnary(context_, reactor, "GetStats", start, ToGrpcStatus(stats.status()));

@@ -39,16 +39,7 @@ Status ValidateImage(std::string_view image, const ImageLimits& limits) {
   const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(image.data()), image.size());
   const Result<ImageHeader> header = ReadImageHeader(bytes);
   if (!header.ok()) return InvalidArgumentError("image: " + header.status().message());
-  const std::string dims = std::to_string(header->width) + "x" + std::to_string(header->height);
-  if (header->width > limits.max_side || header->height > limits.max_side ||
-      static_cast<std::int64_t>(header->width) * header->height > limits.max_pixels) {
-    return InvalidArgumentError("image declares " + dims + ", over the limit of " + std::to_string(limits.max_side) +
-                                " per side and " + std::to_string(limits.max_pixels) + " pixels");
-  }
-  if (header->width < limits.min_side || header->height < limits.min_side) {
-    return InvalidArgumentError("image declares " + dims + ", under the minimum of " +
-                                std::to_string(limits.min_side) + " per side");
-  }
+  if (Status size = CheckDeclaredSize(*header, limits); !size.ok()) return InvalidArgumentError("image: " + size.message());
   return Status::Ok();
 }
 

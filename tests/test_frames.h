@@ -13,7 +13,9 @@
 
 namespace placerec::testing {
 
-enum class FrameContent { kSolid, kNoise };
+// kTexture: gradients and waves under mild noise, what a PNG of a photo
+// costs to inflate (literals and short matches: the slowest PNG a pixel).
+enum class FrameContent { kSolid, kNoise, kTexture };
 
 struct SyntheticFrame {
   std::string name;                 // e.g. "jpeg-noise-8192x2929"
@@ -21,16 +23,16 @@ struct SyntheticFrame {
   std::vector<std::uint8_t> bytes;  // the encoded frame
 };
 
-// One frame: a solid mid-grey-blue, or uniform colour noise (fixed seed).
+// One frame: a solid mid-grey-blue, uniform colour noise, or texture (fixed seeds).
 // ext is ".jpg" or ".png"; JPEG at quality 50, baseline or progressive (a
 // progressive JPEG makes libjpeg hold every DCT coefficient of the frame
 // even when it decodes at a reduced scale).
 SyntheticFrame MakeFrame(cv::Size size, FrameContent content, const std::string& ext, bool progressive = false);
 
 // The largest frames the default limits accept: JPEG solid and noise at
-// 8192x2929, noise at 4898x4898 baseline and progressive, PNG solid at
-// 4898x4898 (a noise PNG of 24 Mpx is 72 MB, over the 16 MB byte limit).
-// Every one is under 16 MB.
+// 8192x2929, baseline noise at 4898x4898 (24 Mpx); progressive noise and
+// PNG solid at 2898x2898, the 8.4 Mpx of max_full_decode_pixels (a noise PNG
+// that large is 25 MB, over the 16 MB byte limit). Every one is under 16 MB.
 std::vector<SyntheticFrame> MaxSizeFrames();
 
 }  // namespace placerec::testing

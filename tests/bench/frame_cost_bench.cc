@@ -75,9 +75,10 @@ Timed MedianOf(v1::PlaceRecognition::Stub& stub, const SyntheticFrame& frame, in
   return result;
 }
 
-// Which 640x480 frame (0 solid, 1 noise) has the content of `frame`: the ratio's reference.
+// Which 640x480 frame (0 solid, 1 noise, 2 texture) has the content of `frame`: the ratio's reference.
 std::size_t ReferenceIndex(const SyntheticFrame& frame) {
-  return frame.name.find("noise") != std::string::npos ? 1 : 0;
+  if (frame.name.find("noise") != std::string::npos) return 1;
+  return frame.name.find("texture") != std::string::npos ? 2 : 0;
 }
 
 void Burst(v1::PlaceRecognition::Stub& stub, const std::vector<SyntheticFrame>& frames, int copies) {
@@ -109,7 +110,8 @@ int Run(const BenchArgs& args) {
   auto stub = testing::Connect(server.address());
   std::printf("server idle: %.0f MB resident\n\n", Mb(testing::ProcessMemoryKb(server.pid(), "VmRSS")));
   const std::vector<SyntheticFrame> small = {testing::MakeFrame({640, 480}, FrameContent::kSolid, ".jpg"),
-                                             testing::MakeFrame({640, 480}, FrameContent::kNoise, ".jpg")};
+                                             testing::MakeFrame({640, 480}, FrameContent::kNoise, ".jpg"),
+                                             testing::MakeFrame({640, 480}, FrameContent::kTexture, ".jpg")};
   std::vector<double> reference_ms;
   std::printf("| frame | bytes | answer ms (median of %d) | x 640x480 | server: total | decode | SIFT | "
               "server peak MB so far |\n",
@@ -131,6 +133,11 @@ int Run(const BenchArgs& args) {
     const Timed t = MedianOf(*stub, frame, args.repeat);
     row(frame, t, t.wall_ms / reference_ms[ReferenceIndex(frame)]);
   }
+  // Not among the maximum-size frames (the are solid colour and
+  // noise): a PNG of photo-like content, the slowest to inflate a pixel.
+  const SyntheticFrame texture = testing::MakeFrame({2898, 2898}, FrameContent::kTexture, ".png");
+  const Timed t = MedianOf(*stub, texture, args.repeat);
+  row(texture, t, t.wall_ms / reference_ms[ReferenceIndex(texture)]);
   Burst(*stub, large, args.burst_copies);
   std::printf("server peak resident: %.0f MB; resident after: %.0f MB\n",
               Mb(testing::ProcessMemoryKb(server.pid(), "VmHWM")),

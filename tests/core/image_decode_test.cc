@@ -387,8 +387,11 @@ TEST(DecodeReductionTest, TheLargestThatStillCoversTheTarget) {
   EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kJpeg, 8192, 40), {1024, 16}), 2) << "the shorter side too";
 }
 
-TEST(DecodeReductionTest, PngIsDecodedWhole) {
-  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 8192, 2929), {1024, 366}), 1);
+TEST(DecodeReductionTest, APngTakesAnyWholeReduction) {
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 8192, 2929), {1024, 366}), 8);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 2898, 2898), {724, 724}), 4) << "2898 / 724 = 4.003";
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 2100, 1001), {512, 244}), 4);
+  EXPECT_EQ(DecodeReduction(HeaderOf(ImageFormat::kPng, 768, 512), {768, 512}), 1);
 }
 
 TEST(DecodeImageReducedTest, ALargeJpegComesOutAtTheReducedSizeAndLooksTheSame) {
@@ -403,10 +406,14 @@ TEST(DecodeImageReducedTest, ALargeJpegComesOutAtTheReducedSizeAndLooksTheSame) 
   EXPECT_LT(cv::norm(*reduced, expected, cv::NORM_INF), 24.0);
 }
 
-TEST(DecodeImageReducedTest, PngAndSmallJpegComeOutWhole) {
-  const Result<cv::Mat> png = DecodeImageReduced(Png(2100, 1001), ImageLimits{}, 512, 524'288);
+TEST(DecodeImageReducedTest, ALargePngComesOutReducedByRowsAndASmallJpegWhole) {
+  const cv::Mat original = MakeTestImage(2100, 1001);
+  const Result<cv::Mat> png = DecodeImageReduced(Encode(original, ".png"), ImageLimits{}, 512, 524'288);
   ASSERT_TRUE(png.ok()) << png.status().ToString();
-  EXPECT_EQ(png->size(), cv::Size(2100, 1001));
+  EXPECT_EQ(png->size(), cv::Size(525, 251)) << "ceil(2100 / 4) x ceil(1001 / 4)";
+  cv::Mat expected;
+  cv::resize(original, expected, png->size(), 0, 0, cv::INTER_AREA);
+  EXPECT_LT(cv::norm(*png, expected, cv::NORM_INF), 8.0) << "the ragged edge aside, the same means";
   const Result<cv::Mat> jpeg = DecodeImageReduced(Jpeg(700, 500), ImageLimits{}, 512, 524'288);
   ASSERT_TRUE(jpeg.ok()) << jpeg.status().ToString();
   EXPECT_EQ(jpeg->size(), cv::Size(700, 500));
@@ -424,6 +431,25 @@ TEST(DecodeImageReducedTest, KeepsEveryCheckOfDecodeImage) {
 
 // --- Limits -----------------------------------------------------------------
 
+TEST(FullDecodeLimitTest, APngOrProgressiveJpegAboveItIsRefusedABaselineJpegIsNot) {
+  ImageLimits limits;
+  limits.max_full_decode_pixels = 100 * 100;
+  const cv::Mat image = MakeTestImage(120, 100);
+  Bytes progressive;
+  ASSERT_TRUE(cv::imencode(".jpg", image, progressive, {cv::IMWRITE_JPEG_PROGRESSIVE, 1}));
+  const Result<ImageHeader> header = ReadImageHeader(progressive);
+  ASSERT_TRUE(header.ok());
+  EXPECT_TRUE(header->progressive);
+  EXPECT_TRUE(DecodedAtFullCost(*header));
+  ExpectDecodeRefused(progressive, "declared size 120x100 is 12000 pixels, over the limit of 10000 for a progressive JPEG",
+                      limits);
+  ExpectDecodeRefused(Encode(image, ".png"), "over the limit of 10000 for a PNG", limits);
+  const Bytes baseline = Encode(image, ".jpg");
+  EXPECT_FALSE(ReadImageHeader(baseline)->progressive);
+  EXPECT_TRUE(DecodeImage(baseline, limits).ok()) << "a baseline JPEG is decoded at a reduced scale";
+  EXPECT_TRUE(DecodeImage(Encode(MakeTestImage(100, 100), ".png"), limits).ok()) << "at the limit";
+}
+
 TEST(ImageLimitsTest, DefaultsAreValid) { EXPECT_TRUE(ImageLimits().Validate().ok()); }
 
 TEST(ImageLimitsTest, RefusesOutOfRangeFields) {
@@ -439,6 +465,8 @@ TEST(ImageLimitsTest, RefusesOutOfRangeFields) {
   refused([](ImageLimits& l) { l.max_pixels = 0; }, "max_pixels must be positive");
   refused([](ImageLimits& l) { l.min_side = 9000; }, "min_side 9000 exceeds max_side 8192");
   refused([](ImageLimits& l) { l.max_pixels = 255; }, "below min_side squared");
+  refused([](ImageLimits& l) { l.max_full_decode_pixels = 0; }, "max_full_decode_pixels must be positive");
+  refused([](ImageLimits& l) { l.max_full_decode_pixels = 255; }, "max_full_decode_pixels 255 is below min_side squared");
 }
 
 TEST(ImageLimitsTest, DecodeRefusesInvalidLimits) {

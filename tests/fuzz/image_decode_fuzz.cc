@@ -1,6 +1,8 @@
-// ReadImageHeader and the bounded DecodeImage (core/image_decode.h) on any
-// bytes: neither may crash, and what decodes is what the header declared,
-// within the limits.
+// ReadImageHeader, the bounded DecodeImage and DecodeImageReduced
+// (core/image_decode.h, core/png_rows.h) on any bytes: none may crash, what
+// decodes is what the header declared, within the limits, and the reduced
+// decode agrees with the whole one.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -38,5 +40,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Check(image->cols >= limits.min_side && image->rows >= limits.min_side, "decoded within min_side");
   Check(std::int64_t{image->cols} * image->rows <= limits.max_pixels, "decoded within max_pixels");
   Check(image->type() == CV_8UC3, "decoded to 8-bit BGR");
+  // A quarter of the side: every format takes a reduction here.
+  const int target_side = std::max(limits.min_side, std::max(image->cols, image->rows) / 4);
+  const placerec::Result<cv::Mat> reduced = placerec::DecodeImageReduced(bytes, limits, target_side, limits.max_pixels);
+  Check(reduced.ok(), "what decodes whole decodes reduced");
+  Check(reduced->type() == CV_8UC3 && reduced->cols <= image->cols && reduced->rows <= image->rows,
+        "the reduced decode is 8-bit BGR, no larger than the whole");
   return 0;
 }

@@ -76,5 +76,37 @@ TEST(FrameCost, MaxSizeFramesAreAnsweredWithinTheAnalysisBoundAndTheMemoryGoal) 
   EXPECT_EQ(server.Terminate(), 0) << server.log();
 }
 
+// A PNG or progressive JPEG above max_full_decode_pixels (8.4 Mpx) costs its
+// full size to decode whatever the analysis size: refused before it is
+// queued, with the limit named; a baseline JPEG of the same size is not.
+TEST(FrameCost, FullCostFramesAboveTheirLimitAreRefusedAtTheDoor) {
+  TempDir dir;
+  ServerProcess server;
+  ASSERT_TRUE(server.Start({"--db", (dir.path() / "f.db").string()})) << server.log();
+  auto stub = Connect(server.address());
+  const cv::Size size(3000, 2801);  // 8.403 Mpx
+  const auto submit = [&](const SyntheticFrame& frame) {
+    v1::SubmitImageRequest request;
+    request.set_robot_id("large");
+    request.set_capture_time_us(1'000'000);
+    request.set_image(std::string(frame.bytes.begin(), frame.bytes.end()));
+    v1::SubmitImageResponse response;
+    return stub->SubmitImage(ContextWithDeadline(60).get(), request, &response);
+  };
+  for (const SyntheticFrame& frame :
+       {MakeFrame(size, FrameContent::kSolid, ".png"), MakeFrame(size, FrameContent::kSolid, ".jpg", true)}) {
+    const grpc::Status status = submit(frame);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << frame.name;
+    EXPECT_NE(status.error_message().find("over the limit of 8400000 for a"), std::string::npos)
+        << frame.name << ": " << status.error_message();
+  }
+  EXPECT_TRUE(submit(MakeFrame(size, FrameContent::kSolid, ".jpg")).ok()) << "baseline JPEG";
+  v1::GetStatsResponse stats;
+  ASSERT_TRUE(stub->GetStats(ContextWithDeadline(10).get(), v1::GetStatsRequest(), &stats).ok());
+  EXPECT_EQ(stats.scenes(), 1) << "nothing stored of the refused frames";
+  EXPECT_EQ(stats.limits().max_full_decode_pixels(), 8'400'000);
+  EXPECT_EQ(server.Terminate(), 0) << server.log();
+}
+
 }  // namespace
 }  // namespace placerec::testing
