@@ -19,6 +19,10 @@ using Bytes = std::span<const std::uint8_t>;
 constexpr std::size_t kSignatureBytes = 8;
 constexpr std::size_t kChunkOverhead = 12;  // length, type, CRC
 constexpr std::size_t kIhdrBytes = 13;
+constexpr std::array<std::uint8_t, kSignatureBytes> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+// The most inflated bytes this path holds at once (8.4 Mpx RGBA is 34 MB);
+// larger frames, which the image limits refuse anyway, go to libpng's rows.
+constexpr std::uint64_t kMaxInflatedBytes = std::uint64_t{1} << 28;
 
 std::uint32_t BigEndian32(const std::uint8_t* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
@@ -44,9 +48,12 @@ std::optional<Layout> LayoutOf(const std::uint8_t* ihdr) {
   const std::uint32_t width = BigEndian32(ihdr), height = BigEndian32(ihdr + 4);
   const std::uint8_t depth = ihdr[8], color = ihdr[9];
   if (depth != 8 || ihdr[10] != 0 || ihdr[11] != 0 || ihdr[12] != 0) return std::nullopt;
-  if (width == 0 || height == 0 || width > 0x7FFFFFFFu || height > 0x7FFFFFFFu) return std::nullopt;
+  if (width == 0 || height == 0) return std::nullopt;
   std::optional<PixelLayout> pixels = PixelLayoutOfColorType(color);
   if (!pixels) return std::nullopt;
+  const std::uint64_t inflated =
+      (std::uint64_t{width} * static_cast<std::uint64_t>(BytesPerPixel(*pixels)) + 1) * std::uint64_t{height};
+  if (width > 0x7FFFFFFFu || height > 0x7FFFFFFFu || inflated > kMaxInflatedBytes) return std::nullopt;
   return Layout{static_cast<int>(width), static_cast<int>(height), *pixels};
 }
 
@@ -63,6 +70,9 @@ struct Chunks {
 };
 
 std::optional<Chunks> ReadChunks(Bytes png) {
+  if (png.size() < kSignatureBytes || !std::equal(kSignature.begin(), kSignature.end(), png.begin())) {
+    return std::nullopt;
+  }
   Chunks chunks;
   std::size_t pos = kSignatureBytes;
   bool header_seen = false, idat_ended = false;

@@ -3,6 +3,7 @@
 #include <png.h>
 
 #include <csetjmp>
+#include <new>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -130,16 +131,23 @@ Result<cv::Mat> DecodePngRows(std::span<const std::uint8_t> png, int reduction) 
     return InvalidArgumentError("PNG reduction " + std::to_string(reduction) + " is outside [1, " +
                                 std::to_string(BlockAverager::kMaxReduction) + "]");
   }
-  if (std::optional<cv::Mat> fast = DecodePngWithLibdeflate(png, reduction)) return std::move(*fast);
-  PngRun run;
-  run.bytes = png;
-  run.reduction = reduction;
-  PngReader reader(run);
-  if (!reader.ok()) return InternalError("libpng could not allocate its decoder");
-  if (!ReadRows(reader.png(), reader.info(), run)) {
-    return InvalidArgumentError("could not decode the PNG image: " + (run.error.empty() ? "corrupt data" : run.error));
+  // An allocation may fail (cv::Mat, the rows): no exception leaves here.
+  try {
+    if (std::optional<cv::Mat> fast = DecodePngWithLibdeflate(png, reduction)) return std::move(*fast);
+    PngRun run;
+    run.bytes = png;
+    run.reduction = reduction;
+    PngReader reader(run);
+    if (!reader.ok()) return InternalError("libpng could not allocate its decoder");
+    if (!ReadRows(reader.png(), reader.info(), run)) {
+      return InvalidArgumentError("could not decode the PNG image: " + (run.error.empty() ? "corrupt data" : run.error));
+    }
+    return std::move(run.image);
+  } catch (const std::bad_alloc&) {
+    return InternalError("out of memory decoding the PNG image");
+  } catch (const cv::Exception& e) {
+    return InternalError(std::string("could not decode the PNG image: ") + e.what());
   }
-  return std::move(run.image);
 }
 
 }  // namespace placerec

@@ -183,6 +183,9 @@ TEST(PngRowsTest, CorruptDataIsRefusedWithLibpngsReason) {
   const Bytes cut(png.begin(), png.begin() + static_cast<std::ptrdiff_t>(png.size() / 2));
   EXPECT_EQ(DecodePngRows(cut, 1).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(DecodePngRows(png, 0).status().code(), StatusCode::kInvalidArgument) << "reduction 0";
+  EXPECT_EQ(DecodePngRows(Bytes(png.begin(), png.begin() + 5), 1).status().code(), StatusCode::kInvalidArgument)
+      << "shorter than the signature";
+  EXPECT_EQ(DecodePngRows(Bytes(), 1).status().code(), StatusCode::kInvalidArgument) << "no bytes";
 }
 
 TEST(PngRowsTest, AnInterlacedPngIsDecodedWholeAndThenReduced) {
