@@ -5,6 +5,7 @@
 # placerec_flags binds both to the command line for the server and the CLI.
 add_library(placerec_core
   status.cc
+  scene.cc
   image_decode.cc
   sift.cc
   sequence.cc

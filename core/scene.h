@@ -9,6 +9,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
+#include "core/status.h"
+
 namespace placerec {
 
 // What a region of the final segmentation is (Section II).
@@ -81,5 +83,17 @@ struct SceneDescription {
   JigsawStats jigsaw;                // what the testing loop decided
   StageTimings timings;
 };
+
+// Checks what a place database relies on in a description that came from
+// outside this process (an extractor's answer, server/README.md "Two
+// tiers"): the frame within max_side and max_pixels; as many descriptor rows
+// (CV_32F, 128 columns, values in [0, 255]) and object_of_keypoint entries
+// as keypoints, each keypoint finite and inside the frame; regions and
+// salient objects with finite non-negative figures and boxes inside the
+// frame, each object of a distinct salient region, holding exactly the
+// frame's keypoints marked with its index; sift_total and sift_kept their
+// counts. InvalidArgument naming the first violation. The segmentation's
+// label maps are not checked (the index does not read them).
+Status ValidateSceneDescription(const SceneDescription& scene, int max_side, std::int64_t max_pixels);
 
 }  // namespace placerec

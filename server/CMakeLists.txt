@@ -19,6 +19,12 @@ add_library(placerec_server_lib STATIC
   auth.cc
   convert.cc
   frame_processor.cc
+  scene_extractor.cc
+  remote_extractor.cc
+  extraction_pool.cc
+  extractor_service.cc
+  extractor_server.cc
+  serving.cc
   token_bucket.cc
   connection_limits.cc
   loop_feed.cc

@@ -1,6 +1,9 @@
 #include "server/convert.h"
 
 #include <cmath>
+#include <span>
+
+#include "core/image_decode.h"
 
 namespace placerec::server {
 namespace {
@@ -162,6 +165,175 @@ LoopFilter ToLoopFilter(const v1::ListLoopsRequest& request, std::int64_t after_
   filter.after_id = after_id;
   filter.limit = request.page_size() > 0 ? request.page_size() : kDefaultPageSize;
   return filter;
+}
+
+}  // namespace placerec::server
+
+namespace placerec::server {
+namespace {
+
+constexpr int kDescriptorBytes = 128;
+
+v1::DescribedRegion::Kind ToProto(RegionKind kind) {
+  switch (kind) {
+    case RegionKind::kSky: return v1::DescribedRegion::KIND_SKY;
+    case RegionKind::kGround: return v1::DescribedRegion::KIND_GROUND;
+    case RegionKind::kObject: break;
+  }
+  return v1::DescribedRegion::KIND_OBJECT;
+}
+
+void ToProto(const cv::Rect& box, v1::Box* out) {
+  out->set_x(box.x);
+  out->set_y(box.y);
+  out->set_width(box.width);
+  out->set_height(box.height);
+}
+
+cv::Rect FromProto(const v1::Box& box) { return {box.x(), box.y(), box.width(), box.height()}; }
+
+void ToProto(const StageTimings& t, v1::DescribeTimings* out) {
+  out->set_decode_ms(t.decode_ms);
+  out->set_resize_ms(t.resize_ms);
+  out->set_sift_ms(t.sift_ms);
+  out->set_superpixels_ms(t.superpixels_ms);
+  out->set_graph_ms(t.graph_ms);
+  out->set_sky_ground_ms(t.sky_ground_ms);
+  out->set_jigsaw_ms(t.jigsaw_ms);
+  out->set_saliency_ms(t.saliency_ms);
+  out->set_total_ms(t.total_ms);
+}
+
+StageTimings FromProto(const v1::DescribeTimings& t) {
+  return {t.decode_ms(), t.resize_ms(), t.sift_ms(),     t.superpixels_ms(), t.graph_ms(),
+          t.sky_ground_ms(), t.jigsaw_ms(), t.saliency_ms(), t.total_ms()};
+}
+
+Status Malformed(const std::string& what) { return InvalidArgumentError("description: " + what); }
+
+// The parallel arrays of the wire agree, so that building the scene from them is safe.
+Status CheckWireShapes(const v1::DescribeResponse& r) {
+  const std::size_t n = static_cast<std::size_t>(r.keypoint_x_size());
+  if (static_cast<std::size_t>(r.keypoint_y_size()) != n ||
+      static_cast<std::size_t>(r.object_of_keypoint_size()) != n) {
+    return Malformed("keypoint_x, keypoint_y and object_of_keypoint differ in length");
+  }
+  if (r.descriptors().size() != n * kDescriptorBytes) return Malformed("descriptors are not 128 bytes a keypoint");
+  for (const int o : r.object_of_keypoint()) {
+    if (o < -1 || o >= r.objects_size()) return Malformed("a keypoint names object " + std::to_string(o));
+  }
+  for (const v1::DescribedRegion& region : r.regions()) {
+    if (!v1::DescribedRegion::Kind_IsValid(region.kind())) return Malformed("a region of unknown kind");
+  }
+  return Status::Ok();
+}
+
+RegionKind FromProto(v1::DescribedRegion::Kind kind) {
+  switch (kind) {
+    case v1::DescribedRegion::KIND_SKY: return RegionKind::kSky;
+    case v1::DescribedRegion::KIND_GROUND: return RegionKind::kGround;
+    default: return RegionKind::kObject;
+  }
+}
+
+void FillKeypoints(const v1::DescribeResponse& r, SceneDescription& scene) {
+  const int n = r.keypoint_x_size();
+  scene.keypoints.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) scene.keypoints[static_cast<std::size_t>(k)].pt = {r.keypoint_x(k), r.keypoint_y(k)};
+  const cv::Mat bytes(n, kDescriptorBytes, CV_8U, const_cast<char*>(r.descriptors().data()));
+  bytes.convertTo(scene.descriptors, CV_32F);
+  if (n == 0) scene.descriptors.create(0, kDescriptorBytes, CV_32F);
+  scene.object_of_keypoint.assign(r.object_of_keypoint().begin(), r.object_of_keypoint().end());
+  scene.sift_total = n;
+}
+
+void FillObjects(const v1::DescribeResponse& r, SceneDescription& scene) {
+  for (const v1::DescribedRegion& region : r.regions()) {
+    scene.regions.push_back(Region{FromProto(region.kind()), {}, region.area(), region.sift_count(),
+                                   FromProto(region.box()), region.saliency(), region.salient()});
+  }
+  for (const v1::DescribedObject& o : r.objects()) {
+    SalientObject& object = scene.salient_objects.emplace_back();
+    object.region = o.region();
+    object.bbox = FromProto(o.box());
+    object.area = o.area();
+    object.saliency = o.saliency();
+    object.descriptors.create(0, kDescriptorBytes, CV_32F);
+  }
+  for (std::size_t k = 0; k < scene.keypoints.size(); ++k) {
+    const int o = scene.object_of_keypoint[k];
+    if (o < 0) continue;
+    SalientObject& object = scene.salient_objects[static_cast<std::size_t>(o)];
+    object.keypoints.push_back(scene.keypoints[k]);
+    object.descriptors.push_back(scene.descriptors.row(static_cast<int>(k)));
+    ++scene.sift_kept;
+  }
+}
+
+Status CheckThumbnail(const std::string& jpeg, const ThumbnailOptions* asked) {
+  if (jpeg.empty()) return Status::Ok();  // a frame is never refused for its thumbnail
+  if (asked == nullptr) return Malformed("a thumbnail that was not asked for");
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(jpeg.data()), jpeg.size());
+  const Result<ImageHeader> header = ReadImageHeader(bytes);
+  if (jpeg.size() > asked->max_bytes || !header.ok() || header->format != ImageFormat::kJpeg ||
+      header->width > asked->max_side || header->height > asked->max_side) {
+    return Malformed("the thumbnail is not a JPEG within " + std::to_string(asked->max_side) + " px and " +
+                     std::to_string(asked->max_bytes) + " bytes");
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void ToProto(const Extraction& extraction, v1::DescribeResponse* out) {
+  const SceneDescription& scene = extraction.scene;
+  out->set_width(scene.image_size.width);
+  out->set_height(scene.image_size.height);
+  out->mutable_keypoint_x()->Reserve(static_cast<int>(scene.keypoints.size()));
+  out->mutable_keypoint_y()->Reserve(static_cast<int>(scene.keypoints.size()));
+  for (const cv::KeyPoint& kp : scene.keypoints) {
+    out->add_keypoint_x(kp.pt.x);
+    out->add_keypoint_y(kp.pt.y);
+  }
+  cv::Mat bytes;
+  scene.descriptors.convertTo(bytes, CV_8U);  // as the place database stores them
+  if (!bytes.isContinuous()) bytes = bytes.clone();
+  out->set_descriptors(reinterpret_cast<const char*>(bytes.data), bytes.total() * bytes.elemSize());
+  out->mutable_object_of_keypoint()->Add(scene.object_of_keypoint.begin(), scene.object_of_keypoint.end());
+  out->set_superpixels(scene.superpixel_count);
+  for (const Region& region : scene.regions) {
+    v1::DescribedRegion* r = out->add_regions();
+    r->set_kind(ToProto(region.kind));
+    r->set_area(region.area);
+    r->set_sift_count(region.sift_count);
+    ToProto(region.bbox, r->mutable_box());
+    r->set_saliency(region.saliency);
+    r->set_salient(region.salient);
+  }
+  for (const SalientObject& object : scene.salient_objects) {
+    v1::DescribedObject* o = out->add_objects();
+    o->set_region(object.region);
+    ToProto(object.bbox, o->mutable_box());
+    o->set_area(object.area);
+    o->set_saliency(object.saliency);
+  }
+  ToProto(scene.timings, out->mutable_timings());
+  out->set_thumbnail_jpeg(extraction.thumbnail.data(), extraction.thumbnail.size());
+}
+
+Result<Extraction> FromProto(const v1::DescribeResponse& response, const DescriptionLimits& limits) {
+  if (Status s = CheckWireShapes(response); !s.ok()) return s;
+  if (Status s = CheckThumbnail(response.thumbnail_jpeg(), limits.thumbnail); !s.ok()) return s;
+  Extraction extraction;
+  SceneDescription& scene = extraction.scene;
+  scene.image_size = cv::Size(response.width(), response.height());
+  scene.superpixel_count = response.superpixels();
+  scene.timings = FromProto(response.timings());
+  FillKeypoints(response, scene);
+  FillObjects(response, scene);
+  if (Status s = ValidateSceneDescription(scene, limits.max_side, limits.max_pixels); !s.ok()) return s;
+  extraction.thumbnail.assign(response.thumbnail_jpeg().begin(), response.thumbnail_jpeg().end());
+  return extraction;
 }
 
 }  // namespace placerec::server

@@ -8,7 +8,6 @@
 #include <grpcpp/security/server_credentials.h>
 
 namespace placerec::server {
-namespace {
 
 Result<std::string> ReadPem(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -18,8 +17,6 @@ Result<std::string> ReadPem(const std::string& path) {
   if (contents.str().find("-----BEGIN") == std::string::npos) return InvalidArgumentError(path + " is not PEM");
   return contents.str();
 }
-
-}  // namespace
 
 Result<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const ServerOptions& options) {
   if (options.insecure) {

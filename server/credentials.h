@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include <grpcpp/security/server_credentials.h>
 
@@ -14,5 +15,8 @@ namespace placerec::server {
 
 // InvalidArgument when a PEM file cannot be read.
 Result<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const ServerOptions& options);
+
+// A PEM file's contents; InvalidArgument when it cannot be read or is not PEM.
+Result<std::string> ReadPem(const std::string& path);
 
 }  // namespace placerec::server

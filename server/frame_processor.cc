@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <optional>
-#include <span>
 
 #include "server/token_bucket.h"
 
@@ -35,18 +34,13 @@ Status CallerState::GoneStatus() const {
   return Status(StatusCode::kCancelled, "the caller went away; frame dropped");
 }
 
-struct FrameProcessor::Described {
-  SceneDescription scene;
-  std::vector<std::uint8_t> thumbnail;
-};
-
 // A robot's frames, decided in admission order: tickets are handed out at
 // admission; a frame whose pipeline finished waits in `ready` until every
 // earlier ticket of the robot is done.
 struct FrameProcessor::RobotLane {
   struct Ready {
     FrameRequest request;
-    Result<Described> described;
+    Result<Extraction> described;
     FrameCallback done;
     double queue_ms = 0.0;
   };
@@ -60,12 +54,13 @@ struct FrameProcessor::RobotLane {
 };
 
 FrameProcessor::FrameProcessor(const FrameProcessorOptions& options, PlaceDatabase& database, Store& store,
-                               LoopListener on_loops)
+                               LoopListener on_loops, ExtractorFactory make_extractor)
     : options_(options),
       capacity_(options.worker_threads + options.queue_depth),
       database_(database),
       store_(store),
-      on_loops_(std::move(on_loops)) {
+      on_loops_(std::move(on_loops)),
+      make_extractor_(make_extractor ? std::move(make_extractor) : PipelineExtractors(options.pipeline)) {
   workers_.reserve(static_cast<std::size_t>(options.worker_threads));
   for (int i = 0; i < options.worker_threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
   deciders_.reserve(static_cast<std::size_t>(options.decide_threads));
@@ -116,22 +111,23 @@ Status FrameProcessor::SubmitFrame(FrameRequest request, FrameCallback done) {
     if (!slot) slot = std::make_shared<RobotLane>();
     if (Status capped = AdmitRobotFrame(*slot, request.robot); !capped.ok()) return capped;
     const std::uint64_t ticket = slot->next_ticket++;
-    return Task([this, ticket, lane = slot, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
-      RunFrame(p, ticket, lane, std::move(request), std::move(done));
+    return Task([this, ticket, lane = slot, request = std::move(request),
+                 done = std::move(done)](SceneExtractor& extractor) mutable {
+      RunFrame(extractor, ticket, lane, std::move(request), std::move(done));
     });
   });
 }
 
 Status FrameProcessor::SubmitQuery(QueryRequest request, QueryCallback done) {
   return Admit([&]() -> Result<Task> {
-    return Task([this, request = std::move(request), done = std::move(done)](Pipeline& p) mutable {
-      RunQuery(p, std::move(request), std::move(done));
+    return Task([this, request = std::move(request), done = std::move(done)](SceneExtractor& extractor) mutable {
+      RunQuery(extractor, std::move(request), std::move(done));
     });
   });
 }
 
 void FrameProcessor::WorkerLoop() {
-  Pipeline pipeline(options_.pipeline);
+  const std::unique_ptr<SceneExtractor> extractor = make_extractor_();
   for (;;) {
     Task task;
     {
@@ -141,7 +137,7 @@ void FrameProcessor::WorkerLoop() {
       task = std::move(queue_.front());
       queue_.pop_front();
     }
-    task(pipeline);
+    task(*extractor);
   }
 }
 
@@ -176,32 +172,15 @@ void FrameProcessor::Finished(RobotLane* lane) {
   if (in_flight_ == 0) idle_.notify_all();
 }
 
-Result<FrameProcessor::Described> FrameProcessor::Describe(Pipeline& pipeline, const std::string& image,
-                                                           bool want_thumbnail) const {
-  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(image.data()), image.size());
-  cv::Mat decoded;
-  Result<SceneDescription> scene = pipeline.DescribeEncoded(bytes, want_thumbnail ? &decoded : nullptr);
-  if (!scene.ok()) return scene.status();
-  Described described{std::move(*scene), {}};
-  if (want_thumbnail) {
-    Result<std::vector<std::uint8_t>> thumbnail = EncodeThumbnail(decoded, options_.thumbnail);
-    // A thumbnail is for operators only: a frame is never refused for it.
-    if (thumbnail.ok()) {
-      described.thumbnail = std::move(*thumbnail);
-    } else {
-      spdlog::warn("no thumbnail for a frame: {}", thumbnail.status().ToString());
-    }
-  }
-  return described;
-}
-
-void FrameProcessor::RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
+void FrameProcessor::RunFrame(SceneExtractor& extractor, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
                               FrameRequest request, FrameCallback done) {
   const double queue_ms = MsSince(request.received);
-  Result<Described> described = Unavailable();  // past the shutdown deadline
+  Result<Extraction> described = Unavailable();  // past the shutdown deadline
   if (!abandon_) {
-    described = request.caller.Gone() ? Result<Described>(request.caller.GoneStatus())
-                                      : Describe(pipeline, request.image, options_.thumbnails);
+    described = request.caller.Gone()
+                    ? Result<Extraction>(request.caller.GoneStatus())
+                    : extractor.Extract(request.image, options_.thumbnails ? &options_.thumbnail : nullptr,
+                                        request.caller.deadline);
   }
   request.image.clear();
   request.image.shrink_to_fit();
@@ -236,7 +215,7 @@ void FrameProcessor::DrainLane(RobotLane& lane) {
   lane.draining = false;
 }
 
-Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Described& described) {
+Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Extraction& described) {
   if (abandon_) return Unavailable();
   if (request.caller.Gone()) return request.caller.GoneStatus();
   // A robot's capture times increase strictly: the same time again is the
@@ -277,10 +256,10 @@ Result<FrameOutcome> FrameProcessor::DecideStoreApply(FrameRequest& request, Des
   return outcome;
 }
 
-Result<QueryOutcome> FrameProcessor::AnswerQuery(Pipeline& pipeline, const QueryRequest& request) const {
+Result<QueryOutcome> FrameProcessor::AnswerQuery(SceneExtractor& extractor, const QueryRequest& request) const {
   if (request.caller.Gone()) return request.caller.GoneStatus();
   const Clock::time_point start = Clock::now();
-  Result<Described> described = Describe(pipeline, request.image, false);
+  Result<Extraction> described = extractor.Extract(request.image, nullptr, request.caller.deadline);
   if (!described.ok()) return described.status();
   QueryOutcome q;
   q.counts = CountsOf(described->scene);
@@ -295,8 +274,8 @@ Result<QueryOutcome> FrameProcessor::AnswerQuery(Pipeline& pipeline, const Query
   return q;
 }
 
-void FrameProcessor::RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done) {
-  Result<QueryOutcome> outcome = abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(pipeline, request);
+void FrameProcessor::RunQuery(SceneExtractor& extractor, QueryRequest request, QueryCallback done) {
+  Result<QueryOutcome> outcome = abandon_ ? Result<QueryOutcome>(Unavailable()) : AnswerQuery(extractor, request);
   Finished(nullptr);
   done(std::move(outcome));
 }

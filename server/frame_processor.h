@@ -33,14 +33,13 @@
 #include "core/segmentation/pipeline.h"
 #include "core/status.h"
 #include "core/thumbnail.h"
+#include "server/scene_extractor.h"
 #include "storage/store.h"
 
 namespace placerec::server {
 
-using Clock = std::chrono::steady_clock;
-
 struct FrameProcessorOptions {
-  int worker_threads = 2;        // pipelines running at once
+  int worker_threads = 2;        // extractions running at once: pipelines here, or calls to the extractor pool
   int queue_depth = 8;           // admitted frames beyond the running ones
   int decide_threads = 2;        // threads deciding, storing and applying frames (robots' lanes) at once
   // One robot's share (issue 17): a robot with this many frames admitted and
@@ -51,7 +50,7 @@ struct FrameProcessorOptions {
   // second's frames, at least one); beyond, RESOURCE_EXHAUSTED. 0: no cap
   // (the default: the right rate is the robots' camera rate, a deployment's).
   double max_robot_rate = 0.0;
-  PipelineOptions pipeline;      // one Pipeline per worker
+  PipelineOptions pipeline;      // one Pipeline per worker when extraction runs in this process
   bool thumbnails = true;        // encode a thumbnail per stored scene
   ThumbnailOptions thumbnail;
 };
@@ -118,8 +117,11 @@ using LoopListener = std::function<void(const std::vector<LoopRecord>&)>;
 class FrameProcessor {
  public:
   // database and store must outlive the processor; on_loops is called with
-  // each stored frame's loops after they are applied (may be empty).
-  FrameProcessor(const FrameProcessorOptions& options, PlaceDatabase& database, Store& store, LoopListener on_loops);
+  // each stored frame's loops after they are applied (may be empty). Each
+  // worker describes its frames with an extractor of make_extractor's (empty:
+  // the pipeline in this process, options.pipeline).
+  FrameProcessor(const FrameProcessorOptions& options, PlaceDatabase& database, Store& store, LoopListener on_loops,
+                 ExtractorFactory make_extractor = {});
   ~FrameProcessor();  // Shutdown(now) if not done
   FrameProcessor(const FrameProcessor&) = delete;
   FrameProcessor& operator=(const FrameProcessor&) = delete;
@@ -140,9 +142,8 @@ class FrameProcessor {
   int worker_threads() const { return options_.worker_threads; }
 
  private:
-  struct Described;
   struct RobotLane;
-  using Task = std::function<void(Pipeline&)>;
+  using Task = std::function<void(SceneExtractor&)>;
 
   // Admits the task make_task builds (under mutex_), or refuses: at
   // capacity, or when make_task returns a Status.
@@ -152,13 +153,12 @@ class FrameProcessor {
   void WorkerLoop();
   void DeciderLoop();
   void ScheduleDrain(std::shared_ptr<RobotLane> lane);
-  void RunFrame(Pipeline& pipeline, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
+  void RunFrame(SceneExtractor& extractor, std::uint64_t ticket, const std::shared_ptr<RobotLane>& lane,
                 FrameRequest request, FrameCallback done);
-  void RunQuery(Pipeline& pipeline, QueryRequest request, QueryCallback done);
-  Result<QueryOutcome> AnswerQuery(Pipeline& pipeline, const QueryRequest& request) const;
-  Result<Described> Describe(Pipeline& pipeline, const std::string& image, bool want_thumbnail) const;
+  void RunQuery(SceneExtractor& extractor, QueryRequest request, QueryCallback done);
+  Result<QueryOutcome> AnswerQuery(SceneExtractor& extractor, const QueryRequest& request) const;
   void DrainLane(RobotLane& lane);
-  Result<FrameOutcome> DecideStoreApply(FrameRequest& request, Described& described);
+  Result<FrameOutcome> DecideStoreApply(FrameRequest& request, Extraction& described);
   // A request answered; lane is its robot's (null for a query).
   void Finished(RobotLane* lane);
 
@@ -167,6 +167,7 @@ class FrameProcessor {
   PlaceDatabase& database_;
   Store& store_;
   const LoopListener on_loops_;
+  const ExtractorFactory make_extractor_;
 
   mutable std::mutex mutex_;
   std::condition_variable work_ready_;

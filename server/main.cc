@@ -5,12 +5,9 @@
 #include <signal.h>
 
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
 #include <opencv2/core.hpp>
 #include <spdlog/cfg/env.h>
 #include <spdlog/spdlog.h>
@@ -19,6 +16,8 @@
 #include "server/auth.h"
 #include "server/connection_limits.h"
 #include "server/credentials.h"
+#include "server/extractor_server.h"
+#include "server/serving.h"
 #include "server/server_options.h"
 #include "server/service.h"
 #include "server/web_server.h"
@@ -31,37 +30,9 @@ constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 constexpr char kServiceName[] = "placerec.v1.PlaceRecognition";
 
-// SIGTERM and SIGINT are blocked in every thread and taken by sigwait in main.
-sigset_t StopSignals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  return set;
-}
-
 void SetUpLogging(const ServerOptions& options) {
   spdlog::set_level(spdlog::level::from_str(options.log_level));
   spdlog::cfg::load_env_levels();  // SPDLOG_LEVEL wins over --log-level
-}
-
-// "HOST:PORT\n", written whole (rename) so a reader never sees half of it.
-Status WritePortFile(const std::string& path, const std::string& address) {
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary);
-    out << address << "\n";
-    if (!out) return InternalError("cannot write " + temporary);
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) return InternalError("cannot rename " + temporary + ": " + error.message());
-  return Status::Ok();
-}
-
-std::string BoundAddress(const std::string& listen, int port) {
-  const std::size_t colon = listen.rfind(':');
-  return (colon == std::string::npos ? listen : listen.substr(0, colon)) + ":" + std::to_string(port);
 }
 
 FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
@@ -77,11 +48,12 @@ FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
   return p;
 }
 
-void SetServing(grpc::Server& server, bool serving) {
-  grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
-  if (health == nullptr) return;
-  health->SetServingStatus(serving);
-  health->SetServingStatus(kServiceName, serving);
+// Where the frames' descriptions come from: this process's pipelines, or
+// the extractor pool of --extractors.
+Result<ExtractorFactory> MakeExtractors(const ServerOptions& options) {
+  if (options.extractors.target.empty()) return PipelineExtractors(options.pipeline);
+  const DescriptionLimits limits{options.pipeline.max_analysis_side, options.pipeline.max_analysis_pixels, nullptr};
+  return RemoteExtractors(options.extractors, limits, options.max_message_bytes);
 }
 
 // The web view when --http-listen asks for it (null when not), serving.
@@ -121,6 +93,11 @@ int Serve(const ServerOptions& options) {
   if (authorizer->enabled() && options.insecure) {
     spdlog::warn("--tokens with --insecure: the tokens cross the network in plaintext");
   }
+  Result<ExtractorFactory> extractors = MakeExtractors(options);
+  if (!extractors.ok()) {
+    spdlog::critical("extractors: {}", extractors.status().ToString());
+    return kExitFailure;
+  }
   Metrics metrics;
   if (!options.metrics_listen.empty()) {
     if (Status s = metrics.Serve(options.metrics_listen); !s.ok()) {
@@ -137,24 +114,17 @@ int Serve(const ServerOptions& options) {
                            [&feed, &retention](const std::vector<LoopRecord>& loops) {
                              feed.Publish(loops);
                              (void)retention.Enforce();  // logs its own failure; the frame is stored either way
-                           });
+                           },
+                           std::move(*extractors));
   ServiceContext context{processor, database, **store, retention, feed, metrics, *authorizer,
                          RequestLimits{options.pipeline.limits, options.max_future_skew_s},
                          options.stream_window, options.watch_buffer, options.max_message_bytes};
   PlaceRecognitionService service(context);
 
-  grpc::EnableDefaultHealthCheckService(true);
   if (options.reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.listen, *credentials, &port);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
-  builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
-  ApplyConnectionLimits(options.connection, builder);
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    spdlog::critical("cannot listen on {}", options.listen);
+  std::unique_ptr<grpc::Server> server = StartGrpcServer(options, *credentials, service, port);
+  if (server == nullptr) {
     processor.Shutdown(Clock::now());
     return kExitFailure;
   }
@@ -165,23 +135,20 @@ int Serve(const ServerOptions& options) {
     processor.Shutdown(Clock::now());
     return kExitFailure;
   }
-  SetServing(*server, true);
+  SetServing(*server, kServiceName, true);
   const std::string address = BoundAddress(options.listen, port);
   spdlog::info("placerec-server {} serving on {} ({}), metrics on port {}, database {}: {} scenes, {} objects, {} loops "
-               "rebuilt in {:.2f} s; {} workers, queue depth {}",
+               "rebuilt in {:.2f} s; {} workers, queue depth {}; extraction {}",
                PLACEREC_VERSION, address, options.insecure ? "plaintext" : "TLS",
                metrics.bound_ports(), options.store.path, rebuilt->scenes,
-               rebuilt->objects, rebuilt->loops, rebuilt->seconds, options.worker_threads, options.queue_depth);
+               rebuilt->objects, rebuilt->loops, rebuilt->seconds, options.worker_threads, options.queue_depth,
+               options.extractors.target.empty() ? "in this process" : "on " + options.extractors.target);
   if (!options.port_file.empty()) {
     if (Status s = WritePortFile(options.port_file, address); !s.ok()) spdlog::error("{}", s.ToString());
   }
 
-  const sigset_t stop = StopSignals();
-  int signal_number = 0;
-  sigwait(&stop, &signal_number);
-  spdlog::info("{}: shutting down (grace {:.1f} s)", signal_number == SIGTERM ? "SIGTERM" : "SIGINT",
-               options.shutdown_grace_s);
-  SetServing(*server, false);
+  spdlog::info("{}: shutting down (grace {:.1f} s)", WaitForStopSignal(), options.shutdown_grace_s);
+  SetServing(*server, kServiceName, false);
   web->reset();
   feed.Close();
   const auto grace = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.shutdown_grace_s));
@@ -219,5 +186,5 @@ int main(int argc, char** argv) {
   if (opencv_threads->has_value()) {
     spdlog::info("OpenCV threads set by PLACEREC_OPENCV_THREADS: {}", cv::getNumThreads());
   }
-  return Serve(*options);
+  return options->role == ServerRole::kExtractor ? ServeExtractor(*options) : Serve(*options);
 }

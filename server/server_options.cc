@@ -28,6 +28,30 @@ void AddNetworkFlags(CLI::App& app, ServerOptions& o) {
       ->check(CLI::ExistingFile);
 }
 
+void AddTierFlags(CLI::App& app, ServerOptions& o) {
+  app.add_option("--role", o.role,
+                 "index: the index server of a map (decides and stores); extractor: a stateless placerec.v1.Extractor "
+                 "that describes frames for index servers")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, ServerRole>{{"index", ServerRole::kIndex},
+                                                                            {"extractor", ServerRole::kExtractor}},
+                                          CLI::ignore_case));
+  app.add_option("--extractors", o.extractors.target,
+                 "Describe frames on this pool of extractors (a gRPC target: dns:///HOST:PORT, or "
+                 "ipv4:ADDR:PORT,ADDR:PORT), round robin with retries; empty: in this process");
+  app.add_option("--extractor-timeout", o.extractors.call_timeout_s,
+                 "Seconds one frame's extraction may take on the pool, retries included")
+      ->capture_default_str();
+  app.add_option("--extractor-attempts", o.extractors.max_attempts,
+                 "Attempts of an extraction answered UNAVAILABLE, each to the next extractor (1-5)")
+      ->capture_default_str();
+  app.add_option("--extractor-ca", o.extractors.ca_file, "TLS to the extractors: their certificates' CA, PEM")
+      ->check(CLI::ExistingFile);
+  app.add_option("--extractor-cert", o.extractors.cert_file,
+                 "Mutual TLS to the extractors: this server's client certificate chain, PEM")
+      ->check(CLI::ExistingFile);
+  app.add_option("--extractor-key", o.extractors.key_file, "Its private key, PEM")->check(CLI::ExistingFile);
+}
+
 void AddConnectionFlags(CLI::App& app, ServerOptions& o) {
   app.add_option("--max-concurrent-streams", o.connection.max_concurrent_streams,
                  "Calls open at once on one connection (HTTP/2 SETTINGS_MAX_CONCURRENT_STREAMS)")
@@ -50,7 +74,9 @@ void AddConnectionFlags(CLI::App& app, ServerOptions& o) {
 }
 
 void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
-  app.add_option("--workers", o.worker_threads, "Frames processed in parallel")->capture_default_str();
+  app.add_option("--workers", o.worker_threads,
+                 "Frames processed in parallel (with --extractors: frames sent to the pool at once)")
+      ->capture_default_str();
   app.add_option("--queue-depth", o.queue_depth, "Frames admitted beyond those in workers")->capture_default_str();
   app.add_option("--decide-threads", o.decide_threads,
                  "Threads that decide, commit and apply frames in each robot's order (pipeline workers never wait "
@@ -92,10 +118,25 @@ void AddStorageFlags(CLI::App& app, ServerOptions& o) {
       ->capture_default_str();
 }
 
+// What an extractor has no use for is refused rather than ignored.
+Status ValidateExtractorRole(const ServerOptions& o) {
+  if (!o.extractors.target.empty()) return InvalidArgumentError("--role extractor takes no --extractors");
+  if (!o.tokens_file.empty()) {
+    return InvalidArgumentError("--role extractor takes no --tokens: index servers authenticate by mutual TLS "
+                                "(--tls-client-ca)");
+  }
+  if (!o.http_listen.empty()) return InvalidArgumentError("--role extractor has no web view (--http-listen)");
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ServerOptions::Validate() const {
   if (listen.empty()) return InvalidArgumentError("--listen is empty");
+  if (role == ServerRole::kExtractor) {
+    if (Status s = ValidateExtractorRole(*this); !s.ok()) return s;
+  }
+  if (Status s = extractors.Validate(); !s.ok()) return s;
   if (worker_threads < 1 || worker_threads > 256) return InvalidArgumentError("--workers must be in [1, 256]");
   if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
   if (decide_threads < 1 || decide_threads > 64) return InvalidArgumentError("--decide-threads must be in [1, 64]");
@@ -144,6 +185,7 @@ Result<ServerOptions> ParseServerOptions(int argc, char** argv) {
   app.set_config("--config", "", "Read options from this INI/TOML file (names as on the command line)");
   AddNetworkFlags(app, options);
   AddCapacityFlags(app, options);
+  AddTierFlags(app, options);
   AddConnectionFlags(app, options);
   AddStorageFlags(app, options);
   cli::PipelineFlags pipeline_flags;
@@ -164,6 +206,7 @@ Result<ServerOptions> ParseServerOptions(int argc, char** argv) {
   options.pipeline = pipeline_flags.options;
   options.pipeline.limits = limits;
   options.database = database_flags.options;
+  options.extractors.insecure = options.insecure;
   if (Status s = options.Validate(); !s.ok()) return s;
   return options;
 }

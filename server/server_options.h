@@ -16,6 +16,7 @@
 #include "core/status.h"
 #include "core/thumbnail.h"
 #include "server/connection_limits.h"
+#include "server/remote_extractor.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -26,7 +27,13 @@ struct TlsOptions {
   std::string client_ca_file;  // mutual TLS: client certificates must be signed by this CA
 };
 
+// What this process is (server/README.md "Two tiers"): the index server of a
+// map (the default, extraction in-process or by a pool with --extractors),
+// or a stateless extractor serving placerec.v1.Extractor to index servers.
+enum class ServerRole { kIndex, kExtractor };
+
 struct ServerOptions {
+  ServerRole role = ServerRole::kIndex;     // --role index|extractor
   std::string listen = "127.0.0.1:50051";   // gRPC address; loopback by default
   std::string port_file;                    // when set: "HOST:PORT\n" written there once serving (tests use port 0)
   std::string metrics_listen = "127.0.0.1:9464";  // Prometheus /metrics; empty turns it off
@@ -37,7 +44,7 @@ struct ServerOptions {
   bool insecure = false;                    // plaintext without TLS; must be asked for explicitly
   TlsOptions tls;
   std::string tokens_file;                  // "TOKEN NAME ROLE" lines; no file: no per-call authentication
-  int worker_threads = 2;                   // frames processed in parallel: one per core on the 2-core target
+  int worker_threads = 2;                   // frames extracted in parallel: one per core on the 2-core target (with --extractors: calls to the pool at once)
   int queue_depth = 8;                      // frames admitted beyond the ones in workers; more get RESOURCE_EXHAUSTED
   int decide_threads = 2;                   // threads deciding and committing frames, so pipeline workers never wait on fsync
   int stream_window = 2;                    // frames of one stream in flight at once (flow control)
@@ -53,6 +60,7 @@ struct ServerOptions {
   PipelineOptions pipeline;                 // the core pipeline (limits are the image limits)
   PlaceDatabaseOptions database;            // the place database
   SqliteStoreOptions store;                 // the SQLite mirror; store.path is --db
+  ExtractorPoolOptions extractors;          // --extractors: the pool that describes frames; empty target: in-process
   bool thumbnails = true;                   // keep a small JPEG per scene for operators
   ThumbnailOptions thumbnail;
 

@@ -4,6 +4,8 @@
 #include <span>
 #include <string>
 
+#include "core/thumbnail.h"
+
 namespace placerec::server {
 namespace {
 
@@ -65,6 +67,15 @@ Status ValidateSubmit(const v1::SubmitImageRequest& request, const RequestLimits
     return InvalidArgumentError("frame_id is longer than " + std::to_string(kMaxFrameIdLength) + " bytes");
   }
   return ValidateImage(request.image(), limits.image);
+}
+
+Status ValidateDescribe(const v1::DescribeRequest& request, const ImageLimits& limits) {
+  if (request.thumbnail_side() != 0) {
+    ThumbnailOptions thumbnail;
+    thumbnail.max_side = request.thumbnail_side();
+    if (Status s = thumbnail.Validate(); !s.ok()) return InvalidArgumentError("thumbnail_side: " + s.message());
+  }
+  return ValidateImage(request.image(), limits);
 }
 
 Status ValidateQuery(const v1::QueryPlaceRequest& request, const RequestLimits& limits) {

@@ -32,6 +32,9 @@ Status ValidateSubmit(const v1::SubmitImageRequest& request, const RequestLimits
 
 Status ValidateQuery(const v1::QueryPlaceRequest& request, const RequestLimits& limits);
 
+// The extractor's request: the image, and a thumbnail side of 0 (none) or 16-4096.
+Status ValidateDescribe(const v1::DescribeRequest& request, const ImageLimits& limits);
+
 // robot filter, time bounds, page size; the page token is checked by ParsePageToken.
 Status ValidateListLoops(const v1::ListLoopsRequest& request);
 

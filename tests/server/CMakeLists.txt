@@ -1,6 +1,6 @@
 add_library(placerec_server_test_support STATIC server_test_support.cc web_test_support.cc)
 target_link_libraries(placerec_server_test_support PUBLIC placerec_test_support placerec_proto GTest::gtest
-  PRIVATE PkgConfig::HTTPLIB)
+  PRIVATE placerec_segmentation placerec_places PkgConfig::HTTPLIB)
 target_compile_options(placerec_server_test_support PRIVATE ${PLACEREC_WARNINGS})
 
 # Real placerec-server processes on 127.0.0.1 (tests/server_process.h).
@@ -48,3 +48,13 @@ placerec_add_test(web_request_test SOURCES web_request_test.cc LIBS placerec_ser
 placerec_add_test(web_test SOURCES web_test.cc ../clients/json_lines.cc LABEL server
   LIBS placerec_server_test_support PkgConfig::HTTPLIB protobuf::libprotobuf)
 add_dependencies(web_test placerec-server)
+
+# The two tiers (server/README.md "Two tiers"): an index server with a pool
+# of extractor processes, extractors killed while robots stream, and an
+# in-test extractor answering malformed descriptions.
+placerec_add_test(extractor_test SOURCES extractor_test.cc LABEL server
+  LIBS placerec_server_test_support placerec_segmentation placerec_places)
+placerec_add_test(hostile_extractor_test SOURCES hostile_extractor_test.cc LABEL server
+  LIBS placerec_server_test_support placerec_server_lib)
+add_dependencies(extractor_test placerec-server)
+add_dependencies(hostile_extractor_test placerec-server)

@@ -9,63 +9,11 @@
 #include <set>
 #include <thread>
 
-#include "core/places/place_database.h"
-#include "core/segmentation/pipeline.h"
 #include "tests/server/server_test_support.h"
 #include "tests/test_data.h"
 
 namespace placerec::testing {
 namespace {
-
-// Each frame's scene id -> its sequence index, and the loops as index pairs.
-struct ServedLoops {
-  std::map<std::int64_t, int> index_of_scene;
-  std::set<IndexPair> loops;
-};
-
-void Collect(const std::vector<v1::FrameResult>& results, ServedLoops& served,
-             std::vector<std::pair<int, std::int64_t>>& loop_scenes) {
-  for (const v1::FrameResult& r : results) {
-    ASSERT_TRUE(r.has_result()) << r.error().message();
-    const int index = std::stoi(r.result().frame_id());
-    served.index_of_scene[r.result().scene_id()] = index;
-    for (const v1::LoopMatch& loop : r.result().loops()) loop_scenes.push_back({index, loop.scene_id()});
-  }
-}
-
-std::set<IndexPair> OfflineLoops(const std::vector<SequenceFrame>& frames) {
-  Pipeline pipeline{PipelineOptions{}};
-  PlaceDatabase database{PlaceDatabaseOptions{}};
-  std::map<std::int64_t, int> index_of_scene;
-  std::set<IndexPair> loops;
-  for (const SequenceFrame& frame : frames) {
-    const std::vector<std::uint8_t> bytes = ReadFileBytes(frame.path);
-    Result<SceneDescription> scene = pipeline.DescribeEncoded(bytes);
-    EXPECT_TRUE(scene.ok()) << scene.status().ToString();
-    if (!scene.ok()) continue;
-    Result<Decision> decision = database.Decide(*scene, frame.robot, frame.time);
-    EXPECT_TRUE(decision.ok());
-    if (!decision.ok()) continue;
-    database.Apply(*decision);
-    index_of_scene[decision->scene.id.value] = frame.index;
-    for (const Loop& loop : decision->loops) loops.insert({frame.index, index_of_scene.at(loop.scene.value)});
-  }
-  return loops;
-}
-
-std::vector<SequenceFrame> FramesOf(const std::vector<SequenceFrame>& frames, const std::string& robot) {
-  std::vector<SequenceFrame> out;
-  for (const SequenceFrame& f : frames) {
-    if (f.robot.value == robot) out.push_back(f);
-  }
-  return out;
-}
-
-std::set<IndexPair> ToIndexPairs(const ServedLoops& served, const std::vector<std::pair<int, std::int64_t>>& raw) {
-  std::set<IndexPair> loops;
-  for (const auto& [query, scene] : raw) loops.insert({query, served.index_of_scene.at(scene)});
-  return loops;
-}
 
 v1::GetStatsResponse Stats(v1::PlaceRecognition::Stub& stub) {
   v1::GetStatsResponse stats;
@@ -73,11 +21,6 @@ v1::GetStatsResponse Stats(v1::PlaceRecognition::Stub& stub) {
   EXPECT_TRUE(status.ok()) << status.error_message();
   return stats;
 }
-
-// Real time per second of capture time when streaming: frames 5-10 s apart
-// arrive 0.3-0.6 s apart, longer than a frame takes, so the fleet's frames
-// are decided in capture order as offline.
-constexpr double kPace = 0.06;
 
 TEST(Service, FleetStreamedByTwoRobotsAtOnceFindsTheOfflineLoops) {
   PLACEREC_REQUIRE_DATA();
@@ -89,28 +32,17 @@ TEST(Service, FleetStreamedByTwoRobotsAtOnceFindsTheOfflineLoops) {
   ServerProcess server;
   ASSERT_TRUE(server.Start({"--db", (dir.path() / "fleet.db").string()})) << server.log();
   auto stub = Connect(server.address());
-  const auto start = std::chrono::steady_clock::now();
-  std::vector<v1::FrameResult> alpha, bravo;
-  std::thread a([&] { alpha = StreamRobot(*stub, FramesOf(frames, "alpha"), start, kPace); });
-  std::thread b([&] { bravo = StreamRobot(*stub, FramesOf(frames, "bravo"), start, kPace); });
-  a.join();
-  b.join();
-
-  ServedLoops served;
-  std::vector<std::pair<int, std::int64_t>> raw;
-  Collect(alpha, served, raw);
-  Collect(bravo, served, raw);
-  ASSERT_EQ(served.index_of_scene.size(), frames.size());
-  const std::set<IndexPair> online = ToIndexPairs(served, raw);
-  EXPECT_EQ(online, offline);
+  const StreamedLoops online = StreamSequence(*stub, frames);
+  ASSERT_EQ(online.index_of_scene.size(), frames.size());
+  EXPECT_EQ(online.loops, offline);
   int cross_robot = 0;
-  for (const auto& [q, m] : online) cross_robot += frames[static_cast<std::size_t>(q)].robot != frames[static_cast<std::size_t>(m)].robot;
+  for (const auto& [q, m] : online.loops) cross_robot += frames[static_cast<std::size_t>(q)].robot != frames[static_cast<std::size_t>(m)].robot;
   EXPECT_GT(cross_robot, 0) << "no loop between the two robots on the facade";
 
   const v1::GetStatsResponse stats = Stats(*stub);
   EXPECT_EQ(stats.scenes(), static_cast<std::int64_t>(frames.size()));
   EXPECT_EQ(stats.robots(), 2);
-  EXPECT_EQ(stats.loops(), static_cast<std::int64_t>(raw.size()));
+  EXPECT_EQ(stats.loops(), online.loop_answers);
 
   // ListLoops in pages of 3 gives every loop once, ascending.
   std::vector<v1::LoopEvent> listed;
@@ -123,7 +55,7 @@ TEST(Service, FleetStreamedByTwoRobotsAtOnceFindsTheOfflineLoops) {
     if (page.next_page_token().empty()) break;
     list.set_page_token(page.next_page_token());
   }
-  ASSERT_EQ(listed.size(), raw.size());
+  ASSERT_EQ(listed.size(), static_cast<std::size_t>(online.loop_answers));
   for (std::size_t i = 1; i < listed.size(); ++i) EXPECT_LT(listed[i - 1].loop_id(), listed[i].loop_id());
 
   // A scene of a loop: its objects and thumbnail.
