@@ -38,3 +38,8 @@ add_executable(placerec-bench-frames frame_cost_bench.cc)
 target_link_libraries(placerec-bench-frames PRIVATE placerec_server_test_support placerec_bench_support CLI11::CLI11)
 target_compile_options(placerec-bench-frames PRIVATE ${PLACEREC_WARNINGS})
 add_dependencies(placerec-bench-frames placerec-server)
+
+# Issue 16: the index server's frames/s from ready descriptions, and the bytes between the tiers.
+add_executable(placerec-bench-index index_bench.cc)
+target_link_libraries(placerec-bench-index PRIVATE placerec_server_lib placerec_bench_support CLI11::CLI11)
+target_compile_options(placerec-bench-index PRIVATE ${PLACEREC_WARNINGS})

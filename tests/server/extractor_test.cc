@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tests/server/server_test_support.h"
+#include "tests/test_certificates.h"
 #include "tests/test_data.h"
 
 namespace placerec::testing {
@@ -21,11 +22,15 @@ namespace {
 // (the index server's target names the ports).
 class ExtractorProcess {
  public:
-  ExtractorProcess() : port_(UnusedPort()) {}
+  // `transport`: --insecure (ServerProcess's default) or the TLS options.
+  explicit ExtractorProcess(std::vector<std::string> transport = {})
+      : port_(UnusedPort()), transport_(std::move(transport)) {}
   bool Start() {
     process_ = std::make_unique<ServerProcess>();
-    return process_->Start({"--role", "extractor", "--listen", "127.0.0.1:" + std::to_string(port_), "--workers", "1",
-                            "--log-level", "debug"});
+    std::vector<std::string> args = {"--role",    "extractor", "--listen",    "127.0.0.1:" + std::to_string(port_),
+                                     "--workers", "1",         "--log-level", "debug"};
+    args.insert(args.end(), transport_.begin(), transport_.end());
+    return process_->Start(args);
   }
   void Kill() { process_->Kill(); }
   // Frames this process (since its last start) has described.
@@ -43,6 +48,7 @@ class ExtractorProcess {
 
  private:
   int port_;
+  std::vector<std::string> transport_;
   std::unique_ptr<ServerProcess> process_;
 };
 
@@ -179,6 +185,45 @@ TEST(Extractor, ExtractorsKilledWhileFourRobotsStreamLoseNoFrame) {
   // Throughput recovered: the extractors restarted last took frames again.
   for (const auto& e : pool) EXPECT_GT(e->Described(), 0) << "a restarted extractor got no frame: " << e->log();
   EXPECT_EQ(index.Terminate(), 0) << index.log();
+}
+
+// The tiers over mutual TLS: the index server's client certificate of the
+// extractor's CA gets the frame described; one of another CA gets nothing.
+TEST(Extractor, MutualTlsBetweenTheTiers) {
+  PLACEREC_REQUIRE_DATA();
+  const std::vector<SequenceFrame> frames = LoadSequence("strecha-768/castle-P30");
+  ASSERT_FALSE(frames.empty());
+  TempDir dir;
+  TestCertificates certs;
+  const std::string error = MakeTestCertificates(dir.path(), certs);
+  ASSERT_TRUE(error.empty()) << error;
+  ExtractorProcess extractor({"--tls-cert", certs.server_cert.string(), "--tls-key", certs.server_key.string(),
+                              "--tls-client-ca", certs.ca.string()});
+  ASSERT_TRUE(extractor.Start()) << extractor.log();
+  const auto index_with = [&](const std::filesystem::path& cert, const std::filesystem::path& key,
+                              const std::string& db, ServerProcess& index) {
+    return index.Start({"--db", (dir.path() / db).string(), "--extractors", "ipv4:" + extractor.address(),
+                        "--extractor-ca", certs.ca.string(), "--extractor-cert", cert.string(), "--extractor-key",
+                        key.string(), "--extractor-timeout", "3"});
+  };
+  v1::SubmitImageResponse response;
+  ServerProcess trusted;
+  ASSERT_TRUE(index_with(certs.client_cert, certs.client_key, "trusted.db", trusted)) << trusted.log();
+  const grpc::Status described =
+      Connect(trusted.address())->SubmitImage(ContextWithDeadline(30).get(), FrameRequestOf(frames[0]), &response);
+  EXPECT_TRUE(described.ok()) << described.error_message();
+  EXPECT_EQ(trusted.Terminate(), 0) << trusted.log();
+
+  ServerProcess rogue;
+  ASSERT_TRUE(index_with(certs.rogue_cert, certs.rogue_key, "rogue.db", rogue)) << rogue.log();
+  auto stub = Connect(rogue.address());
+  const grpc::Status refused = stub->SubmitImage(ContextWithDeadline(30).get(), FrameRequestOf(frames[0]), &response);
+  EXPECT_TRUE(refused.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED ||
+              refused.error_code() == grpc::StatusCode::UNAVAILABLE)
+      << refused.error_code() << " " << refused.error_message();
+  EXPECT_EQ(StoredScenes(*stub), 0);
+  EXPECT_EQ(extractor.Described(), 1) << "only the trusted index server's frame was described";
+  EXPECT_EQ(rogue.Terminate(), 0) << rogue.log();
 }
 
 }  // namespace
