@@ -1,6 +1,6 @@
 #include "server/extraction_pool.h"
 
-#include <spdlog/spdlog.h>
+#include "server/drain.h"
 
 namespace placerec::server {
 
@@ -60,16 +60,11 @@ void ExtractionPool::Shutdown(Clock::time_point deadline) {
   {
     std::unique_lock lock(mutex_);
     accepting_ = false;
-    if (!idle_.wait_until(lock, deadline, [&] { return in_flight_ == 0; })) {
-      spdlog::warn("shutdown: {} frames still in flight at the deadline; failing them", in_flight_);
-      abandon_ = true;
-    }
+    if (!WaitForIdle(lock, idle_, deadline, in_flight_)) abandon_ = true;
     stopping_ = true;
   }
   work_ready_.notify_all();
-  for (std::thread& worker : workers_) {
-    if (worker.joinable()) worker.join();
-  }
+  JoinAll(workers_);
 }
 
 int ExtractionPool::in_flight() const {

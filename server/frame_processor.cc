@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <optional>
 
+#include "server/drain.h"
 #include "server/token_bucket.h"
 
 namespace placerec::server {
@@ -284,25 +285,18 @@ void FrameProcessor::Shutdown(Clock::time_point deadline) {
   {
     std::unique_lock lock(mutex_);
     accepting_ = false;
-    if (!idle_.wait_until(lock, deadline, [&] { return in_flight_ == 0; })) {
-      spdlog::warn("shutdown: {} frames still in flight at the deadline; failing them", in_flight_);
-      abandon_ = true;
-    }
+    if (!WaitForIdle(lock, idle_, deadline, in_flight_)) abandon_ = true;
     stopping_ = true;
   }
   work_ready_.notify_all();
-  for (std::thread& worker : workers_) {
-    if (worker.joinable()) worker.join();
-  }
+  JoinAll(workers_);
   // Every lane a worker scheduled is drained before the deciders stop.
   {
     std::lock_guard lock(mutex_);
     deciders_stopping_ = true;
   }
   drain_ready_.notify_all();
-  for (std::thread& decider : deciders_) {
-    if (decider.joinable()) decider.join();
-  }
+  JoinAll(deciders_);
 }
 
 int FrameProcessor::in_flight() const {

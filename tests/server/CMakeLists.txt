@@ -58,3 +58,6 @@ placerec_add_test(hostile_extractor_test SOURCES hostile_extractor_test.cc LABEL
   LIBS placerec_server_test_support placerec_server_lib)
 add_dependencies(extractor_test placerec-server)
 add_dependencies(hostile_extractor_test placerec-server)
+# The two tiers without a server: the roles' options, and an extractor's answer over the wire.
+placerec_add_test(server_options_test SOURCES server_options_test.cc LIBS placerec_server_lib placerec_server_test_support)
+placerec_add_test(convert_test SOURCES convert_test.cc LIBS placerec_server_lib placerec_server_test_support)
