@@ -71,13 +71,18 @@ run() {
     --duration "$duration" --json)
   for pid in "${pids[@]}"; do after+=("$(cpu_s "$pid")"); done
   frames=$(json_number accepted "$out")
-  local per_frame="" n=${#pids[@]}
+  local per_frame="" n=${#pids[@]} extractors_ms=0 ms
   for ((i = 0; i < n; i++)); do
-    local who="extractor$i"
-    ((i == n - 1)) && who=index
-    per_frame+=" $who $(awk -v a="${before[$i]}" -v b="${after[$i]}" -v f="$frames" \
-      'BEGIN { printf "%.0f", (f > 0 ? 1000 * (b - a) / f : 0) }') ms"
+    ms=$(awk -v a="${before[$i]}" -v b="${after[$i]}" -v f="$frames" \
+      'BEGIN { printf "%.0f", (f > 0 ? 1000 * (b - a) / f : 0) }')
+    if ((i == n - 1)); then
+      per_frame+=" index $ms ms"
+    else
+      per_frame+=" extractor$i $ms ms"
+      extractors_ms=$((extractors_ms + ms))
+    fi
   done
+  ((n > 1)) && per_frame+=" (extractors together $extractors_ms ms)"
   printf '%-14s %8.2f %7.0f %7.0f %6d   CPU a frame:%s\n' "$label" "$(json_number accepted_per_s "$out")" \
     "$(json_number p50 "$out")" "$(json_number p95 "$out")" "$frames" "$per_frame"
   stop_all
