@@ -38,12 +38,12 @@ Result<std::string> ReadPem(const std::string& path, const char* what) {
 }
 
 // Metadata values must be printable ASCII; a space or newline in a token
-// would also split the header.
-Status CheckToken(const std::string& token) {
-  if (token.size() > kMaxTokenLength) return InvalidArgumentError("the token is over 4096 characters");
-  for (const char c : token) {
+// or a map name would also split the header.
+Status CheckMetadataValue(const std::string& value, const std::string& what) {
+  if (value.size() > kMaxTokenLength) return InvalidArgumentError(what + " is over 4096 characters");
+  for (const char c : value) {
     if (c < 0x21 || c > 0x7e) {
-      return InvalidArgumentError("the token must be printable ASCII without spaces");
+      return InvalidArgumentError(what + " must be printable ASCII without spaces");
     }
   }
   return Status::Ok();
@@ -103,6 +103,10 @@ void ConnectionFlags::Register(CLI::App& command) {
   command.add_option("--timeout", timeout_s, "seconds to wait for each answer")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
+  command.add_option("--map", map,
+                     "the map every call is of, sent as x-placerec-map metadata (default: $PLACEREC_MAP, else the "
+                     "server's default map)")
+      ->envname("PLACEREC_MAP");
   command.add_flag("--json", json, "print JSON instead of text");
 }
 
@@ -112,7 +116,8 @@ Result<Connection> Connection::Open(const ConnectionFlags& flags) {
   if (token.empty()) {
     if (const char* from_env = std::getenv("PLACEREC_TOKEN")) token = from_env;
   }
-  if (Status s = CheckToken(token); !s.ok()) return s;
+  if (Status s = CheckMetadataValue(token, "the token"); !s.ok()) return s;
+  if (Status s = CheckMetadataValue(flags.map, "--map"); !s.ok()) return s;
   Result<std::shared_ptr<grpc::ChannelCredentials>> credentials = MakeCredentials(flags);
   if (!credentials.ok()) return credentials.status();
   if (!token.empty() && flags.ca_file.empty() && !IsLoopback(flags.server)) {
@@ -125,6 +130,7 @@ Result<Connection> Connection::Open(const ConnectionFlags& flags) {
   connection.channel_ = grpc::CreateCustomChannel(flags.server, *credentials, arguments);
   connection.timeout_ = std::chrono::duration<double>(flags.timeout_s);
   connection.authorization_ = token.empty() ? std::string() : "Bearer " + token;
+  connection.map_ = flags.map;
   connection.json_ = flags.json;
   return connection;
 }
@@ -137,6 +143,7 @@ void Connection::PrepareCall(grpc::ClientContext& context) const {
 
 void Connection::PrepareStream(grpc::ClientContext& context) const {
   if (!authorization_.empty()) context.AddMetadata("authorization", authorization_);
+  if (!map_.empty()) context.AddMetadata("x-placerec-map", map_);
 }
 
 std::string GrpcCodeName(int code) {

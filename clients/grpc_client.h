@@ -3,7 +3,7 @@
 // messages for calls that fail.
 //
 //   ConnectionFlags flags;
-//   flags.Register(*command);          // --server --ca --cert --key --token --timeout --json
+//   flags.Register(*command);          // --server --ca --cert --key --token --timeout --map --json
 //   ...
 //   Result<Connection> server = Connection::Open(flags);
 //   if (!server.ok()) return ReportOpenFailure(server.status());
@@ -37,6 +37,7 @@ struct ConnectionFlags {
   std::string key_file;
   std::string token;        // else $PLACEREC_TOKEN
   double timeout_s = 30.0;  // deadline of each call (see Connection)
+  std::string map;          // x-placerec-map metadata on every call ($PLACEREC_MAP when set); empty: the default map
   bool json = false;        // machine-readable output
 
   // Registers the flags above on `command`.
@@ -56,9 +57,9 @@ class Connection {
   std::chrono::duration<double> timeout() const { return timeout_; }
   bool json() const { return json_; }
 
-  // A unary call: deadline now + timeout, and the token.
+  // A unary call: deadline now + timeout, the token and the map.
   void PrepareCall(grpc::ClientContext& context) const;
-  // A long-lived stream: the token only; its liveness is watched by the
+  // A long-lived stream: the token and the map only; its liveness is watched by the
   // caller (FrameStream's idle limit, or a person watching loops).
   void PrepareStream(grpc::ClientContext& context) const;
 
@@ -67,6 +68,7 @@ class Connection {
   std::shared_ptr<grpc::Channel> channel_;
   std::chrono::duration<double> timeout_{30.0};
   std::string authorization_;  // "Bearer TOKEN", empty without a token
+  std::string map_;            // the x-placerec-map metadata, empty for none
   bool json_ = false;
 };
 

@@ -19,7 +19,7 @@ RUN apt-get update \
  && grep -v '^[[:space:]]*\(#\|$\)' /tmp/runtime-packages.txt \
     | xargs apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt \
- && useradd --system --home-dir /var/lib/placerec --create-home --shell /usr/sbin/nologin placerec
+ && useradd --system --uid 10001 --user-group --home-dir /var/lib/placerec --create-home --shell /usr/sbin/nologin placerec
 COPY --from=build /src/build/bin/placerec-server /src/build/bin/placerec /src/build/bin/placerec-load /usr/local/bin/
 USER placerec
 WORKDIR /var/lib/placerec

@@ -6,7 +6,12 @@
 # python3-h2: the HTTP/2 rapid-reset client of the abuse tests (tests/abuse/).
 # nginx: the proxy in front that bounds connection abuse (docker/nginx/), run
 # by the abuse tests on a port and prefix of their own (the package's own
-# service, if the init system starts it, is not used).
+# service, if the init system starts it, is not used), and in front of two
+# maps' index servers by map_partition_test (docker/nginx/maps.conf.template).
+# python3-yaml: deployment_manifests_test reads docker/compose.yaml and docker/k8s/.
+#
+#   bash scripts/setup.sh               # what the build, the tests and CI need
+#   bash scripts/setup.sh --containers  # and podman to build and run docker/ (scripts/compose_test.sh)
 set -euo pipefail
 
 packages=(
@@ -22,8 +27,13 @@ packages=(
   chromium fonts-dejavu-core
   clang-14 libclang-rt-14-dev
   openssl python3 python3-skimage
-  python3-h2 nginx
+  python3-h2 nginx python3-yaml
 )
+# Not for CI: the compose deployment run by hand (../shared/design/containers.md);
+# the dnsname plugin lets podman's CNI networks resolve the service names.
+if [ "${1:-}" = "--containers" ]; then
+  packages+=(podman buildah mmdebstrap runc podman-compose golang-github-containernetworking-plugin-dnsname)
+fi
 
 sudo_cmd=()
 if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi

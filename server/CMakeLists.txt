@@ -15,6 +15,8 @@ add_custom_command(
 
 add_library(placerec_server_lib STATIC
   server_options.cc
+  maps.cc
+  index_map.cc
   validation.cc
   auth.cc
   convert.cc

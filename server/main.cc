@@ -17,6 +17,8 @@
 #include "server/connection_limits.h"
 #include "server/credentials.h"
 #include "server/extractor_server.h"
+#include "server/index_map.h"
+#include "server/maps.h"
 #include "server/serving.h"
 #include "server/server_options.h"
 #include "server/service.h"
@@ -33,19 +35,6 @@ constexpr char kServiceName[] = "placerec.v1.PlaceRecognition";
 void SetUpLogging(const ServerOptions& options) {
   spdlog::set_level(spdlog::level::from_str(options.log_level));
   spdlog::cfg::load_env_levels();  // SPDLOG_LEVEL wins over --log-level
-}
-
-FrameProcessorOptions ProcessorOptions(const ServerOptions& options) {
-  FrameProcessorOptions p;
-  p.worker_threads = options.worker_threads;
-  p.queue_depth = options.queue_depth;
-  p.decide_threads = options.decide_threads;
-  p.max_robot_in_flight = options.max_robot_in_flight;
-  p.max_robot_rate = options.max_robot_rate;
-  p.pipeline = options.pipeline;
-  p.thumbnails = options.thumbnails;
-  p.thumbnail = options.thumbnail;
-  return p;
 }
 
 // Where the frames' descriptions come from: this process's pipelines, or
@@ -68,18 +57,28 @@ Result<std::unique_ptr<WebServer>> StartWebView(const ServerOptions& options, Se
   return web;
 }
 
+// Every map of --maps opened, checked and rebuilt, in order; the first that
+// fails ends the start-up.
+Result<std::vector<std::unique_ptr<IndexMap>>> OpenMaps(const ServerOptions& options,
+                                                        const ExtractorFactory& extractors, Metrics& metrics,
+                                                        const TokenAuthorizer& authorizer) {
+  std::vector<std::unique_ptr<IndexMap>> maps;
+  for (const std::string& name : options.maps) {
+    Result<std::unique_ptr<IndexMap>> map = IndexMap::Open(name, options, extractors, metrics, authorizer);
+    if (!map.ok()) return map.status();
+    const RebuildReport& rebuilt = (*map)->rebuilt();
+    spdlog::info("map {}: database {}: {} scenes, {} objects, {} loops rebuilt in {:.2f} s", name,
+                 (*map)->database_path(), rebuilt.scenes, rebuilt.objects, rebuilt.loops, rebuilt.seconds);
+    maps.push_back(std::move(*map));
+  }
+  return maps;
+}
+
+void StopMaps(const std::vector<std::unique_ptr<IndexMap>>& maps, Clock::time_point deadline) {
+  for (const std::unique_ptr<IndexMap>& map : maps) map->Stop(deadline);
+}
+
 int Serve(const ServerOptions& options) {
-  Result<std::unique_ptr<Store>> store = OpenSqliteStore(options.store);
-  if (!store.ok()) {
-    spdlog::critical("cannot open the database {}: {}", options.store.path, store.status().ToString());
-    return kExitFailure;
-  }
-  PlaceDatabase database(options.database);
-  const Result<RebuildReport> rebuilt = RebuildIndex(**store, database);
-  if (!rebuilt.ok()) {
-    spdlog::critical("cannot rebuild the index from {}: {}", options.store.path, rebuilt.status().ToString());
-    return kExitFailure;
-  }
   const Result<std::shared_ptr<grpc::ServerCredentials>> credentials = MakeServerCredentials(options);
   if (!credentials.ok()) {
     spdlog::critical("TLS: {}", credentials.status().ToString());
@@ -93,12 +92,17 @@ int Serve(const ServerOptions& options) {
   if (authorizer->enabled() && options.insecure) {
     spdlog::warn("--tokens with --insecure: the tokens cross the network in plaintext");
   }
-  Result<ExtractorFactory> extractors = MakeExtractors(options);
+  const Result<ExtractorFactory> extractors = MakeExtractors(options);
   if (!extractors.ok()) {
     spdlog::critical("extractors: {}", extractors.status().ToString());
     return kExitFailure;
   }
   Metrics metrics;
+  const Result<std::vector<std::unique_ptr<IndexMap>>> maps = OpenMaps(options, *extractors, metrics, *authorizer);
+  if (!maps.ok()) {
+    spdlog::critical("{}", maps.status().ToString());
+    return kExitFailure;
+  }
   if (!options.metrics_listen.empty()) {
     if (Status s = metrics.Serve(options.metrics_listen); !s.ok()) {
       spdlog::critical("{}", s.ToString());
@@ -106,42 +110,31 @@ int Serve(const ServerOptions& options) {
     }
   }
   const MemoryTrimmer trimmer(std::chrono::milliseconds(static_cast<int>(options.trim_interval_s * 1000.0)));
-  LoopFeed feed;
-  SceneRetention retention(database, **store);
-  // After each stored frame: its loops to the watchers, then retention's
-  // limits (an eviction batch, when one is due, before the robot's answer).
-  FrameProcessor processor(ProcessorOptions(options), database, **store,
-                           [&feed, &retention](const std::vector<LoopRecord>& loops) {
-                             feed.Publish(loops);
-                             (void)retention.Enforce();  // logs its own failure; the frame is stored either way
-                           },
-                           std::move(*extractors));
-  ServiceContext context{processor, database, **store, retention, feed, metrics, *authorizer,
-                         RequestLimits{options.pipeline.limits, options.max_future_skew_s},
-                         options.stream_window, options.watch_buffer, options.max_message_bytes};
-  PlaceRecognitionService service(context);
+  ServedMaps served;
+  for (const std::unique_ptr<IndexMap>& map : *maps) served.Add(map->context());
+  PlaceRecognitionService service(served);
 
   if (options.reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   int port = 0;
   std::unique_ptr<grpc::Server> server = StartGrpcServer(options, *credentials, service, port);
   if (server == nullptr) {
-    processor.Shutdown(Clock::now());
+    StopMaps(*maps, Clock::now());
     return kExitFailure;
   }
-  Result<std::unique_ptr<WebServer>> web = StartWebView(options, context);
+  // The web view shows the first map of --maps (server/README.md "Maps").
+  Result<std::unique_ptr<WebServer>> web = StartWebView(options, served.shared());
   if (!web.ok()) {
     spdlog::critical("{}", web.status().ToString());
     server->Shutdown();
-    processor.Shutdown(Clock::now());
+    StopMaps(*maps, Clock::now());
     return kExitFailure;
   }
   SetServing(*server, kServiceName, true);
   const std::string address = BoundAddress(options.listen, port);
-  spdlog::info("placerec-server {} serving on {} ({}), metrics on port {}, database {}: {} scenes, {} objects, {} loops "
-               "rebuilt in {:.2f} s; {} workers, queue depth {}; extraction {}",
-               PLACEREC_VERSION, address, options.insecure ? "plaintext" : "TLS",
-               metrics.bound_ports(), options.store.path, rebuilt->scenes,
-               rebuilt->objects, rebuilt->loops, rebuilt->seconds, options.worker_threads, options.queue_depth,
+  spdlog::info("placerec-server {} serving on {} ({}), metrics on port {}, maps {}; {} workers, queue depth {} a map; "
+               "extraction {}",
+               PLACEREC_VERSION, address, options.insecure ? "plaintext" : "TLS", metrics.bound_ports(),
+               served.names(), options.worker_threads, options.queue_depth,
                options.extractors.target.empty() ? "in this process" : "on " + options.extractors.target);
   if (!options.port_file.empty()) {
     if (Status s = WritePortFile(options.port_file, address); !s.ok()) spdlog::error("{}", s.ToString());
@@ -150,17 +143,19 @@ int Serve(const ServerOptions& options) {
   spdlog::info("{}: shutting down (grace {:.1f} s)", WaitForStopSignal(), options.shutdown_grace_s);
   SetServing(*server, kServiceName, false);
   web->reset();
-  feed.Close();
   const auto grace = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.shutdown_grace_s));
-  processor.Shutdown(Clock::now() + grace);
+  StopMaps(*maps, Clock::now() + grace);
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   server->Wait();
-  if (Status s = (*store)->Flush(); !s.ok()) {
-    spdlog::error("flushing the database: {}", s.ToString());
-    return kExitFailure;
+  int exit_code = kExitOk;
+  for (const std::unique_ptr<IndexMap>& map : *maps) {
+    if (Status s = map->Flush(); !s.ok()) {
+      spdlog::error("flushing map {}'s database: {}", map->context().map, s.ToString());
+      exit_code = kExitFailure;
+    }
   }
-  spdlog::info("stopped cleanly");
-  return kExitOk;
+  if (exit_code == kExitOk) spdlog::info("stopped cleanly");
+  return exit_code;
 }
 
 }  // namespace

@@ -42,11 +42,11 @@ Metrics::Metrics()
                        .Add({})),
       index_(prometheus::BuildGauge()
                  .Name("placerec_index")
-                 .Help("What the in-memory index holds, by kind")
+                 .Help("What the in-memory index of each map holds, by kind")
                  .Register(*registry_)),
       retention_(prometheus::BuildGauge()
                      .Name("placerec_retention")
-                     .Help("Retention's limits (0: none) and the scenes evicted and forgotten since the start, by kind")
+                     .Help("Retention's limits (0: none) and the scenes evicted and forgotten since the start, by map and kind")
                      .Register(*registry_)) {}
 
 Metrics::~Metrics() = default;
@@ -90,22 +90,23 @@ void Metrics::RecordFrame(const FrameTimings& t) {
 
 void Metrics::RecordQueueDepth(int in_flight) { queue_depth_.Set(in_flight); }
 
-void Metrics::RecordIndex(const PlaceDatabaseStats& s) {
-  index_.Add({{"kind", "scenes"}}).Set(static_cast<double>(s.scenes));
-  index_.Add({{"kind", "rehearsals"}}).Set(static_cast<double>(s.rehearsals));
-  index_.Add({{"kind", "objects"}}).Set(static_cast<double>(s.objects));
-  index_.Add({{"kind", "descriptors"}}).Set(static_cast<double>(s.descriptors));
-  index_.Add({{"kind", "landmarks"}}).Set(static_cast<double>(s.landmarks));
-  index_.Add({{"kind", "memory_bytes"}}).Set(static_cast<double>(s.memory_bytes));
+void Metrics::RecordIndex(const std::string& map, const PlaceDatabaseStats& s) {
+  index_.Add({{"map", map}, {"kind", "scenes"}}).Set(static_cast<double>(s.scenes));
+  index_.Add({{"map", map}, {"kind", "rehearsals"}}).Set(static_cast<double>(s.rehearsals));
+  index_.Add({{"map", map}, {"kind", "objects"}}).Set(static_cast<double>(s.objects));
+  index_.Add({{"map", map}, {"kind", "descriptors"}}).Set(static_cast<double>(s.descriptors));
+  index_.Add({{"map", map}, {"kind", "landmarks"}}).Set(static_cast<double>(s.landmarks));
+  index_.Add({{"map", map}, {"kind", "memory_bytes"}}).Set(static_cast<double>(s.memory_bytes));
 }
 
-void Metrics::RecordRetention(const RetentionOptions& limits, const SceneRetention::Counts& counts) {
-  retention_.Add({{"kind", "max_scenes"}}).Set(static_cast<double>(limits.max_scenes));
-  retention_.Add({{"kind", "max_index_bytes"}}).Set(static_cast<double>(limits.max_index_bytes));
-  retention_.Add({{"kind", "evicted_scenes"}}).Set(static_cast<double>(counts.evicted_scenes));
-  retention_.Add({{"kind", "evictions"}}).Set(static_cast<double>(counts.evictions));
-  retention_.Add({{"kind", "forgotten_scenes"}}).Set(static_cast<double>(counts.forgotten_scenes));
-  retention_.Add({{"kind", "deleted_loops"}}).Set(static_cast<double>(counts.deleted_loops));
+void Metrics::RecordRetention(const std::string& map, const RetentionOptions& limits,
+                              const SceneRetention::Counts& counts) {
+  retention_.Add({{"map", map}, {"kind", "max_scenes"}}).Set(static_cast<double>(limits.max_scenes));
+  retention_.Add({{"map", map}, {"kind", "max_index_bytes"}}).Set(static_cast<double>(limits.max_index_bytes));
+  retention_.Add({{"map", map}, {"kind", "evicted_scenes"}}).Set(static_cast<double>(counts.evicted_scenes));
+  retention_.Add({{"map", map}, {"kind", "evictions"}}).Set(static_cast<double>(counts.evictions));
+  retention_.Add({{"map", map}, {"kind", "forgotten_scenes"}}).Set(static_cast<double>(counts.forgotten_scenes));
+  retention_.Add({{"map", map}, {"kind", "deleted_loops"}}).Set(static_cast<double>(counts.deleted_loops));
 }
 
 }  // namespace placerec::server

@@ -43,8 +43,8 @@ class Metrics {
   void RecordRequest(std::string_view method, grpc::StatusCode code, double seconds);
   void RecordFrame(const FrameTimings& timings);
   void RecordQueueDepth(int in_flight);
-  void RecordIndex(const PlaceDatabaseStats& stats);
-  void RecordRetention(const RetentionOptions& limits, const SceneRetention::Counts& counts);
+  void RecordIndex(const std::string& map, const PlaceDatabaseStats& stats);
+  void RecordRetention(const std::string& map, const RetentionOptions& limits, const SceneRetention::Counts& counts);
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;

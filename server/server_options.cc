@@ -1,9 +1,12 @@
 #include "server/server_options.h"
 
+#include <set>
+
 #include <CLI/CLI.hpp>
 
 #include "core/flags/database_flags.h"
 #include "core/flags/pipeline_flags.h"
+#include "server/maps.h"
 #include "server/web_server.h"
 
 namespace placerec::server {
@@ -103,7 +106,15 @@ void AddCapacityFlags(CLI::App& app, ServerOptions& o) {
 }
 
 void AddStorageFlags(CLI::App& app, ServerOptions& o) {
-  app.add_option("--db", o.store.path, "SQLite database file (created when absent)")->capture_default_str();
+  app.add_option("--db", o.store.path,
+                 "SQLite database file (created when absent); of map default, another map NAME's is DIR/STEM-NAME.EXT "
+                 "beside it")
+      ->capture_default_str();
+  app.add_option("--maps", o.maps,
+                 "Maps this index server serves (comma-separated names of [a-z0-9-]); a call names its map by "
+                 "x-placerec-map metadata or map_id, none for default")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--sync", o.store.sync, "full: acknowledged frames survive power loss; normal: only a crash")
       ->transform(CLI::CheckedTransformer(std::map<std::string, SyncMode>{{"full", SyncMode::kFull},
                                                                           {"normal", SyncMode::kNormal}},
@@ -126,6 +137,18 @@ Status ValidateExtractorRole(const ServerOptions& o) {
                                 "(--tls-client-ca)");
   }
   if (!o.http_listen.empty()) return InvalidArgumentError("--role extractor has no web view (--http-listen)");
+  if (o.maps != std::vector<std::string>{kDefaultMap}) return InvalidArgumentError("--role extractor serves no --maps");
+  return Status::Ok();
+}
+
+// Names of maps, each once.
+Status ValidateMaps(const std::vector<std::string>& maps) {
+  if (maps.empty()) return InvalidArgumentError("--maps names no map");
+  std::set<std::string> seen;
+  for (const std::string& map : maps) {
+    if (Status s = ValidateMapName(map); !s.ok()) return InvalidArgumentError("--maps: " + s.message());
+    if (!seen.insert(map).second) return InvalidArgumentError("--maps names map " + map + " twice");
+  }
   return Status::Ok();
 }
 
@@ -137,6 +160,7 @@ Status ServerOptions::Validate() const {
     if (Status s = ValidateExtractorRole(*this); !s.ok()) return s;
   }
   if (Status s = extractors.Validate(); !s.ok()) return s;
+  if (Status s = ValidateMaps(maps); !s.ok()) return s;
   if (worker_threads < 1 || worker_threads > 256) return InvalidArgumentError("--workers must be in [1, 256]");
   if (queue_depth < 0 || queue_depth > 100000) return InvalidArgumentError("--queue-depth must be in [0, 100000]");
   if (decide_threads < 1 || decide_threads > 64) return InvalidArgumentError("--decide-threads must be in [1, 64]");

@@ -60,6 +60,7 @@ struct ServerOptions {
   PipelineOptions pipeline;                 // the core pipeline (limits are the image limits)
   PlaceDatabaseOptions database;            // the place database
   SqliteStoreOptions store;                 // the SQLite mirror; store.path is --db
+  std::vector<std::string> maps{"default"}; // the maps served, each its own files beside --db (server/maps.h)
   ExtractorPoolOptions extractors;          // --extractors: the pool that describes frames; empty target: in-process
   bool thumbnails = true;                   // keep a small JPEG per scene for operators
   ThumbnailOptions thumbnail;

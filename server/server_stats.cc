@@ -8,13 +8,13 @@ Result<ServerStats> ReadServerStats(ServiceContext& context) {
   ServerStats stats;
   stats.counts = *counts;
   stats.index = context.database.stats();
-  context.metrics.RecordIndex(stats.index);
+  context.metrics.RecordIndex(context.map, stats.index);
   stats.uptime_s = std::chrono::duration<double>(Clock::now() - context.started).count();
   stats.frames_in_flight = context.processor.in_flight();
   stats.worker_threads = context.processor.worker_threads();
   stats.limits = context.database.options().retention;
   stats.retention = context.retention.counts();
-  context.metrics.RecordRetention(stats.limits, stats.retention);
+  context.metrics.RecordRetention(context.map, stats.limits, stats.retention);
   return stats;
 }
 

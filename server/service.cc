@@ -17,14 +17,14 @@ double SecondsSince(Clock::time_point start) {
 }
 
 // Finishes a unary call and records it.
-void FinishUnary(ServiceContext& context, grpc::ServerUnaryReactor* reactor, const char* method,
+void FinishUnary(const ServiceContext& context, grpc::ServerUnaryReactor* reactor, const char* method,
                  Clock::time_point start, const grpc::Status& status) {
   context.metrics.RecordRequest(method, status.error_code(), SecondsSince(start));
   reactor->Finish(status);
 }
 
 // Validation failed: log, record, finish.
-grpc::ServerUnaryReactor* Reject(ServiceContext& context, grpc::CallbackServerContext* call, const char* method,
+grpc::ServerUnaryReactor* Reject(const ServiceContext& context, grpc::CallbackServerContext* call, const char* method,
                                  Clock::time_point start, const Status& status) {
   LogRejected(method, call, status);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
@@ -84,46 +84,47 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::SubmitImage(grpc::CallbackSer
                                                                const v1::SubmitImageRequest* request,
                                                                v1::SubmitImageResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kSubmitImage, request->robot_id()); !s.ok()) {
-    return Reject(context_, call, "SubmitImage", start, s);
-  }
-  if (Status s = ValidateSubmit(*request, context_.limits, WallMicros()); !s.ok()) {
-    return Reject(context_, call, "SubmitImage", start, s);
+  const Result<ServiceContext*> map =
+      maps_.Authorize(*call, Rpc::kSubmitImage, request->map_id(), request->robot_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "SubmitImage", start, map.status());
+  ServiceContext& context = **map;
+  if (Status s = ValidateSubmit(*request, context.limits, WallMicros()); !s.ok()) {
+    return Reject(context, call, "SubmitImage", start, s);
   }
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
   const RobotId robot{request->robot_id()};
   std::string frame_id = request->frame_id();
   FrameRequest frame = ToFrameRequest(*request, call, [call] { return call->IsCancelled(); });
-  const Status admitted = context_.processor.SubmitFrame(
-      std::move(frame), [this, reactor, response, robot, frame_id, start](Result<FrameOutcome> outcome) {
-        RecordFrameOutcome(context_, robot, outcome);
+  const Status admitted = context.processor.SubmitFrame(
+      std::move(frame), [&context, reactor, response, robot, frame_id, start](Result<FrameOutcome> outcome) {
+        RecordFrameOutcome(context, robot, outcome);
         if (outcome.ok()) {
           ToProto(*outcome, response);
           response->set_frame_id(frame_id);
         }
-        FinishUnary(context_, reactor, "SubmitImage", start, ToGrpcStatus(outcome.status()));
+        FinishUnary(context, reactor, "SubmitImage", start, ToGrpcStatus(outcome.status()));
       });
   if (!admitted.ok()) {
     LogRejected("SubmitImage", call, admitted);
-    FinishUnary(context_, reactor, "SubmitImage", start, ToGrpcStatus(admitted));
+    FinishUnary(context, reactor, "SubmitImage", start, ToGrpcStatus(admitted));
   }
   return reactor;
 }
 
 grpc::ServerBidiReactor<v1::SubmitImageRequest, v1::FrameResult>* PlaceRecognitionService::StreamFrames(
     grpc::CallbackServerContext* call) {
-  return StartStreamFrames(context_, call);
+  return StartStreamFrames(maps_, call);
 }
 
 grpc::ServerUnaryReactor* PlaceRecognitionService::QueryPlace(grpc::CallbackServerContext* call,
                                                               const v1::QueryPlaceRequest* request,
                                                               v1::QueryPlaceResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kQueryPlace); !s.ok()) {
-    return Reject(context_, call, "QueryPlace", start, s);
-  }
-  if (Status s = ValidateQuery(*request, context_.limits); !s.ok()) {
-    return Reject(context_, call, "QueryPlace", start, s);
+  const Result<ServiceContext*> map = maps_.Authorize(*call, Rpc::kQueryPlace, request->map_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "QueryPlace", start, map.status());
+  ServiceContext& context = **map;
+  if (Status s = ValidateQuery(*request, context.limits); !s.ok()) {
+    return Reject(context, call, "QueryPlace", start, s);
   }
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
   QueryRequest query;
@@ -131,14 +132,14 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::QueryPlace(grpc::CallbackServ
   query.max_results = request->max_results() > 0 ? request->max_results() : kDefaultQueryResults;
   query.caller.deadline = SteadyDeadline(call->deadline());
   query.caller.cancelled = [call] { return call->IsCancelled(); };
-  const Status admitted =
-      context_.processor.SubmitQuery(std::move(query), [this, reactor, response, start](Result<QueryOutcome> outcome) {
+  const Status admitted = context.processor.SubmitQuery(
+      std::move(query), [&context, reactor, response, start](Result<QueryOutcome> outcome) {
         if (outcome.ok()) ToProto(*outcome, response);
-        FinishUnary(context_, reactor, "QueryPlace", start, ToGrpcStatus(outcome.status()));
+        FinishUnary(context, reactor, "QueryPlace", start, ToGrpcStatus(outcome.status()));
       });
   if (!admitted.ok()) {
     LogRejected("QueryPlace", call, admitted);
-    FinishUnary(context_, reactor, "QueryPlace", start, ToGrpcStatus(admitted));
+    FinishUnary(context, reactor, "QueryPlace", start, ToGrpcStatus(admitted));
   }
   return reactor;
 }
@@ -147,16 +148,16 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::ListLoops(grpc::CallbackServe
                                                              const v1::ListLoopsRequest* request,
                                                              v1::ListLoopsResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kListLoops); !s.ok()) {
-    return Reject(context_, call, "ListLoops", start, s);
-  }
-  if (Status s = ValidateListLoops(*request); !s.ok()) return Reject(context_, call, "ListLoops", start, s);
+  const Result<ServiceContext*> map = maps_.Authorize(*call, Rpc::kListLoops, request->map_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "ListLoops", start, map.status());
+  ServiceContext& context = **map;
+  if (Status s = ValidateListLoops(*request); !s.ok()) return Reject(context, call, "ListLoops", start, s);
   const Result<std::int64_t> after = ParsePageToken(request->page_token());
-  if (!after.ok()) return Reject(context_, call, "ListLoops", start, after.status());
+  if (!after.ok()) return Reject(context, call, "ListLoops", start, after.status());
   LoopFilter filter = ToLoopFilter(*request, *after);
   const int page_size = filter.limit;
   ++filter.limit;  // one more tells whether another page follows
-  Result<std::vector<LoopRecord>> loops = context_.store.ListLoops(filter);
+  Result<std::vector<LoopRecord>> loops = context.store.ListLoops(filter);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
   if (loops.ok()) {
     const bool more = static_cast<int>(loops->size()) > page_size;
@@ -164,48 +165,49 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::ListLoops(grpc::CallbackServe
     for (const LoopRecord& loop : *loops) ToProto(loop, response->add_loops());
     if (more) response->set_next_page_token(std::to_string(loops->back().id));
   }
-  FinishUnary(context_, reactor, "ListLoops", start, ToGrpcStatus(loops.status()));
+  FinishUnary(context, reactor, "ListLoops", start, ToGrpcStatus(loops.status()));
   return reactor;
 }
 
 grpc::ServerWriteReactor<v1::LoopEvent>* PlaceRecognitionService::WatchLoops(grpc::CallbackServerContext* call,
                                                                              const v1::WatchLoopsRequest* request) {
-  return StartWatchLoops(context_, call, *request);
+  return StartWatchLoops(maps_, call, *request);
 }
 
 grpc::ServerUnaryReactor* PlaceRecognitionService::GetScene(grpc::CallbackServerContext* call,
                                                             const v1::GetSceneRequest* request,
                                                             v1::GetSceneResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kGetScene); !s.ok()) {
-    return Reject(context_, call, "GetScene", start, s);
-  }
-  if (Status s = ValidateGetScene(*request); !s.ok()) return Reject(context_, call, "GetScene", start, s);
-  const Result<SceneDetails> scene = context_.store.GetScene(SceneId{request->scene_id()});
+  const Result<ServiceContext*> map = maps_.Authorize(*call, Rpc::kGetScene, request->map_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "GetScene", start, map.status());
+  ServiceContext& context = **map;
+  if (Status s = ValidateGetScene(*request); !s.ok()) return Reject(context, call, "GetScene", start, s);
+  const Result<SceneDetails> scene = context.store.GetScene(SceneId{request->scene_id()});
   if (scene.ok()) ToProto(*scene, request->include_thumbnail(), response);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
-  FinishUnary(context_, reactor, "GetScene", start, ToGrpcStatus(scene.status()));
+  FinishUnary(context, reactor, "GetScene", start, ToGrpcStatus(scene.status()));
   return reactor;
 }
 
 grpc::ServerUnaryReactor* PlaceRecognitionService::GetStats(grpc::CallbackServerContext* call,
-                                                            const v1::GetStatsRequest* /*request*/,
+                                                            const v1::GetStatsRequest* request,
                                                             v1::GetStatsResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kGetStats); !s.ok()) {
-    return Reject(context_, call, "GetStats", start, s);
-  }
-  const Result<ServerStats> stats = ReadServerStats(context_);
+  const Result<ServiceContext*> map = maps_.Authorize(*call, Rpc::kGetStats, request->map_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "GetStats", start, map.status());
+  ServiceContext& context = **map;
+  const Result<ServerStats> stats = ReadServerStats(context);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
   if (stats.ok()) {
     ToProto(*stats, response);
     v1::Limits* limits = response->mutable_limits();
-    limits->set_max_message_bytes(context_.max_message_bytes);
-    limits->set_max_image_side(context_.limits.image.max_side);
-    limits->set_max_image_pixels(context_.limits.image.max_pixels);
+    limits->set_max_message_bytes(context.max_message_bytes);
+    limits->set_max_image_side(context.limits.image.max_side);
+    limits->set_max_image_pixels(context.limits.image.max_pixels);
     response->set_version(PLACEREC_VERSION);
+    response->set_map_id(context.map);
   }
-  FinishUnary(context_, reactor, "GetStats", start, ToGrpcStatus(stats.status()));
+  FinishUnary(context, reactor, "GetStats", start, ToGrpcStatus(stats.status()));
   return reactor;
 }
 
@@ -213,14 +215,14 @@ grpc::ServerUnaryReactor* PlaceRecognitionService::ForgetScenes(grpc::CallbackSe
                                                                 const v1::ForgetScenesRequest* request,
                                                                 v1::ForgetScenesResponse* response) {
   const Clock::time_point start = Clock::now();
-  if (Status s = context_.authorizer.Authorize(*call, Rpc::kForgetScenes); !s.ok()) {
-    return Reject(context_, call, "ForgetScenes", start, s);
-  }
-  if (Status s = ValidateForgetScenes(*request); !s.ok()) return Reject(context_, call, "ForgetScenes", start, s);
-  const Result<ScenesDeleted> deleted = context_.retention.Forget(ToSceneSelection(*request));
+  const Result<ServiceContext*> map = maps_.Authorize(*call, Rpc::kForgetScenes, request->map_id());
+  if (!map.ok()) return Reject(maps_.shared(), call, "ForgetScenes", start, map.status());
+  ServiceContext& context = **map;
+  if (Status s = ValidateForgetScenes(*request); !s.ok()) return Reject(context, call, "ForgetScenes", start, s);
+  const Result<ScenesDeleted> deleted = context.retention.Forget(ToSceneSelection(*request));
   if (deleted.ok()) ToProto(*deleted, response);
   grpc::ServerUnaryReactor* reactor = call->DefaultReactor();
-  FinishUnary(context_, reactor, "ForgetScenes", start, ToGrpcStatus(deleted.status()));
+  FinishUnary(context, reactor, "ForgetScenes", start, ToGrpcStatus(deleted.status()));
   return reactor;
 }
 

@@ -7,13 +7,15 @@
 #pragma once
 
 #include "placerec/v1/placerec.grpc.pb.h"
+#include "server/maps.h"
 #include "server/service_context.h"
 
 namespace placerec::server {
 
 class PlaceRecognitionService final : public v1::PlaceRecognition::CallbackService {
  public:
-  explicit PlaceRecognitionService(ServiceContext& context) : context_(context) {}
+  // Each call goes to the map it names (server/maps.h); maps outlives the service.
+  explicit PlaceRecognitionService(const ServedMaps& maps) : maps_(maps) {}
 
   grpc::ServerUnaryReactor* SubmitImage(grpc::CallbackServerContext* call, const v1::SubmitImageRequest* request,
                                         v1::SubmitImageResponse* response) override;
@@ -33,7 +35,7 @@ class PlaceRecognitionService final : public v1::PlaceRecognition::CallbackServi
                                          v1::ForgetScenesResponse* response) override;
 
  private:
-  ServiceContext& context_;
+  const ServedMaps& maps_;
 };
 
 // The frame path's request for one validated SubmitImageRequest.

@@ -1,6 +1,6 @@
-// What every RPC handler of the service shares: the core, the store, the
-// loop feed, the metrics and the request limits. Owned by main(); outlives
-// the gRPC server.
+// What the RPC handlers of one map share: its core, store and loop feed,
+// and the metrics and request limits every map of the server shares. Owned
+// by the map's IndexMap (server/index_map.h); outlives the gRPC server.
 #pragma once
 
 #include <chrono>
@@ -18,6 +18,7 @@
 namespace placerec::server {
 
 struct ServiceContext {
+  std::string map;  // the map's name (server/maps.h)
   FrameProcessor& processor;
   PlaceDatabase& database;
   Store& store;

@@ -24,8 +24,8 @@ namespace {
 // outstanding, so nothing touches the reactor after it is deleted.
 class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImageRequest, v1::FrameResult> {
  public:
-  StreamFramesReactor(ServiceContext& context, grpc::CallbackServerContext* call)
-      : context_(context), call_(call), start_(Clock::now()) {
+  StreamFramesReactor(const ServedMaps& maps, grpc::CallbackServerContext* call)
+      : maps_(maps), context_(maps.shared()), call_(call), start_(Clock::now()) {
     // An unauthorized stream ends before its first read; each frame's robot
     // id is checked as it comes (Accept).
     if (Status s = context_.authorizer.Authorize(*call_, Rpc::kStreamFrames); !s.ok()) {
@@ -87,10 +87,13 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
   }
 
  private:
-  // Validates and admits the frame just read; an answer now if refused.
+  // Validates and admits the frame just read, to the map it names; an
+  // answer now if refused.
   void Accept(std::int64_t sequence) {
     const v1::SubmitImageRequest& request = incoming_;
-    Status status = context_.authorizer.Authorize(*call_, Rpc::kStreamFrames, request.robot_id());
+    const Result<ServiceContext*> map =
+        maps_.Authorize(*call_, Rpc::kStreamFrames, request.map_id(), request.robot_id());
+    Status status = map.status();
     if (status.ok()) status = ValidateSubmit(request, context_.limits, WallMicros());
     if (status.ok()) {
       std::lock_guard lock(mutex_);
@@ -107,10 +110,11 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
         std::lock_guard lock(mutex_);
         ++in_flight_;
       }
-      status = context_.processor.SubmitFrame(
+      ServiceContext& context = **map;
+      status = context.processor.SubmitFrame(
           ToFrameRequest(request, call_, [this] { return cancelled_.load(); }),
-          [this, sequence, robot, frame_id](Result<FrameOutcome> outcome) {
-            RecordFrameOutcome(context_, robot, outcome);
+          [this, &context, sequence, robot, frame_id](Result<FrameOutcome> outcome) {
+            RecordFrameOutcome(context, robot, outcome);
             Answer(sequence, frame_id, outcome.ok() ? Status::Ok() : outcome.status(),
                    outcome.ok() ? &*outcome : nullptr, /*was_in_flight=*/true);
             Step();
@@ -176,7 +180,8 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
     if (finish) Finish(final_status_);
   }
 
-  ServiceContext& context_;
+  const ServedMaps& maps_;
+  ServiceContext& context_;  // what every map shares: the authorizer, metrics, limits, window
   grpc::CallbackServerContext* const call_;
   const Clock::time_point start_;
   std::atomic<bool> cancelled_{false};
@@ -200,9 +205,9 @@ class StreamFramesReactor final : public grpc::ServerBidiReactor<v1::SubmitImage
 }  // namespace
 
 grpc::ServerBidiReactor<v1::SubmitImageRequest, v1::FrameResult>* StartStreamFrames(
-    ServiceContext& context, grpc::CallbackServerContext* call) {
+    const ServedMaps& maps, grpc::CallbackServerContext* call) {
   // gRPC's callback API owns reactors by raw pointer: it calls OnDone, which deletes.
-  return new StreamFramesReactor(context, call);
+  return new StreamFramesReactor(maps, call);
 }
 
 }  // namespace placerec::server

@@ -223,14 +223,17 @@ void WatchState::Step(bool allow_read) {
 
 }  // namespace
 
-grpc::ServerWriteReactor<v1::LoopEvent>* StartWatchLoops(ServiceContext& context, grpc::CallbackServerContext* call,
+grpc::ServerWriteReactor<v1::LoopEvent>* StartWatchLoops(const ServedMaps& maps, grpc::CallbackServerContext* call,
                                                          const v1::WatchLoopsRequest& request) {
+  const Result<ServiceContext*> map = maps.Authorize(*call, Rpc::kWatchLoops, request.map_id());
+  // A refused call ends at its first step, on the first map's (unread) feed.
+  ServiceContext& context = map.ok() ? **map : maps.shared();
   std::optional<RobotId> robot;
   if (!request.robot_id().empty()) robot = RobotId{request.robot_id()};
   auto state = std::make_shared<WatchState>(std::move(robot), request.from_loop_id(), context.watch_buffer);
   // gRPC's callback API owns reactors by raw pointer: it calls OnDone, which deletes.
   auto* reactor = new WatchLoopsReactor(context, state);
-  Status s = context.authorizer.Authorize(*call, Rpc::kWatchLoops);
+  Status s = map.status();
   if (s.ok()) s = ValidateWatchLoops(request);
   if (!s.ok()) {
     LogRejected("WatchLoops", call, s);

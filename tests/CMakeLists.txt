@@ -19,7 +19,8 @@ function(placerec_add_test name)
     PROPERTIES ENVIRONMENT "PLACEREC_DATA_DEFAULT=${PLACEREC_DATA_DIR}" LABELS ${ARG_LABEL})
 endfunction()
 
-add_library(placerec_test_support STATIC test_data.cc server_process.cc test_certificates.cc test_frames.cc)
+add_library(placerec_test_support STATIC test_data.cc server_process.cc nginx_process.cc test_certificates.cc
+                                          test_frames.cc)
 target_include_directories(placerec_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(placerec_test_support PUBLIC placerec_core GTest::gtest)
 target_compile_options(placerec_test_support PRIVATE ${PLACEREC_WARNINGS})
@@ -34,6 +35,7 @@ add_subdirectory(storage)
 add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(web)
+add_subdirectory(docker)
 add_subdirectory(bench)
 add_subdirectory(fuzz)
 

@@ -72,6 +72,50 @@ std::size_t ProcessMemoryKb(pid_t pid, const std::string& field) {
   return 0;
 }
 
+pid_t SpawnLogged(const std::string& binary, std::vector<std::string> args, const std::string& log_path) {
+  std::string program = binary;
+  std::vector<char*> argv;
+  argv.push_back(program.data());
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (fd >= 0) {
+    dup2(fd, STDERR_FILENO);
+    dup2(fd, STDOUT_FILENO);
+  }
+  execv(program.c_str(), argv.data());
+  _exit(127);
+}
+
+bool WaitUntilReady(pid_t& pid, std::chrono::milliseconds timeout, const std::function<bool()>& ready) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      pid = -1;
+      return false;
+    }
+    if (ready()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+int WaitForExit(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return ExitCodeOf(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return ExitCodeOf(status);
+}
+
 fs::path ServerBinary() {
   const fs::path self = fs::read_symlink("/proc/self/exe");
   return self.parent_path() / "placerec-server";
@@ -91,58 +135,22 @@ bool ServerProcess::Start(std::vector<std::string> args, std::chrono::millisecon
   if (!HasFlag(args, "--metrics-listen")) args.insert(args.end(), {"--metrics-listen", "127.0.0.1:0"});
   if (!HasFlag(args, "--insecure") && !HasFlag(args, "--tls-cert")) args.push_back("--insecure");
   args.insert(args.end(), {"--port-file", port_file.string()});
-  std::string binary = ServerBinary().string();
-  const std::string log_path = (dir_ / "server.log").string();
-
-  std::vector<char*> argv;
-  argv.push_back(binary.data());
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  pid_ = fork();
+  pid_ = SpawnLogged(ServerBinary().string(), std::move(args), (dir_ / "server.log").string());
   if (pid_ < 0) return false;
-  if (pid_ == 0) {
-    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDERR_FILENO);
-      dup2(fd, STDOUT_FILENO);
-    }
-    execv(binary.c_str(), argv.data());
-    _exit(127);
-  }
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return false;
-    }
+  const bool ready = WaitUntilReady(pid_, timeout, [&] {
     const std::string port = ReadWholeFile(port_file);
-    if (!port.empty() && port.back() == '\n') {
-      address_ = port.substr(0, port.size() - 1);
-      return true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  Kill();
-  return false;
+    if (port.empty() || port.back() != '\n') return false;
+    address_ = port.substr(0, port.size() - 1);
+    return true;
+  });
+  if (!ready) Kill();
+  return ready;
 }
 
 int ServerProcess::Wait(std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return ExitCodeOf(status);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  kill(pid_, SIGKILL);
-  int status = 0;
-  waitpid(pid_, &status, 0);
+  const int code = WaitForExit(pid_, timeout);
   pid_ = -1;
-  return ExitCodeOf(status);
+  return code;
 }
 
 int ServerProcess::Terminate(std::chrono::milliseconds timeout) {

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,18 @@ std::size_t ProcessMemoryKb(pid_t pid, const std::string& field);
 
 // A TCP port on 127.0.0.1 where nothing listens (bound, then released).
 int UnusedPort();
+
+// Starts `binary` with `args`, its stdout and stderr appended to log_path;
+// the child's pid, or -1.
+pid_t SpawnLogged(const std::string& binary, std::vector<std::string> args, const std::string& log_path);
+
+// Polls `ready` until it is true (true), the process exits (false, pid set
+// to -1) or `timeout` passes (false, the process left running).
+bool WaitUntilReady(pid_t& pid, std::chrono::milliseconds timeout, const std::function<bool()>& ready);
+
+// Waits up to `timeout` for `pid` to exit, then SIGKILLs it; the exit code,
+// or 128 + signal when it died by a signal.
+int WaitForExit(pid_t pid, std::chrono::milliseconds timeout);
 
 class ServerProcess {
  public:

@@ -58,3 +58,11 @@ placerec_add_test(hostile_extractor_test SOURCES hostile_extractor_test.cc LABEL
   LIBS placerec_server_test_support placerec_server_lib)
 add_dependencies(extractor_test placerec-server)
 add_dependencies(hostile_extractor_test placerec-server)
+
+# Maps as the partition (server/README.md "Maps"): the naming rules without a
+# server, then two maps in one server and two index servers behind Debian's
+# nginx (docker/nginx/maps.conf.template), each map's frames kept apart.
+placerec_add_test(maps_test SOURCES maps_test.cc LIBS placerec_server_lib)
+placerec_add_test(map_partition_test SOURCES map_partition_test.cc LABEL server LIBS placerec_server_test_support)
+target_compile_definitions(map_partition_test PRIVATE PLACEREC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(map_partition_test placerec-server)

@@ -98,8 +98,8 @@ TEST(Retention, TheServerHoldsMaxScenesAndSaysSo) {
     const int port = MetricsPort(server.log());
     ASSERT_GT(port, 0);
     const std::string metrics = RawHttpExchange(port, "GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n");
-    EXPECT_NE(metrics.find("placerec_retention{kind=\"max_scenes\"} 8"), std::string::npos) << metrics.substr(0, 3000);
-    EXPECT_NE(metrics.find("placerec_retention{kind=\"evicted_scenes\"} " + std::to_string(stored - 8)),
+    EXPECT_NE(metrics.find("placerec_retention{kind=\"max_scenes\",map=\"default\"} 8"), std::string::npos) << metrics.substr(0, 3000);
+    EXPECT_NE(metrics.find("placerec_retention{kind=\"evicted_scenes\",map=\"default\"} " + std::to_string(stored - 8)),
               std::string::npos);
     EXPECT_EQ(server.Terminate(), 0) << server.log();
   }

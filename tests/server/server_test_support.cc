@@ -1,5 +1,7 @@
 #include "tests/server/server_test_support.h"
 
+#include <grpcpp/support/client_interceptor.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,12 +26,53 @@ TempDir::~TempDir() {
   fs::remove_all(path_, ignored);
 }
 
-std::unique_ptr<v1::PlaceRecognition::Stub> Connect(const std::string& address) {
+namespace {
+
+grpc::ChannelArguments LargeMessages() {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
   args.SetMaxSendMessageSize(64 << 20);
+  return args;
+}
+
+// Adds `x-placerec-map: MAP` to the metadata of every call of its channel.
+class MapMetadata final : public grpc::experimental::Interceptor {
+ public:
+  explicit MapMetadata(const std::string& map) : map_(map) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->emplace("x-placerec-map", map_);
+    }
+    methods->Proceed();
+  }
+
+ private:
+  const std::string map_;
+};
+
+class MapMetadataFactory final : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit MapMetadataFactory(std::string map) : map_(std::move(map)) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(grpc::experimental::ClientRpcInfo* /*info*/) override {
+    return new MapMetadata(map_);  // gRPC owns interceptors by raw pointer and deletes them
+  }
+
+ private:
+  const std::string map_;
+};
+
+}  // namespace
+
+std::unique_ptr<v1::PlaceRecognition::Stub> Connect(const std::string& address) {
   return v1::PlaceRecognition::NewStub(
-      grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+      grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), LargeMessages()));
+}
+
+std::unique_ptr<v1::PlaceRecognition::Stub> ConnectToMap(const std::string& address, const std::string& map) {
+  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<MapMetadataFactory>(map));
+  return v1::PlaceRecognition::NewStub(grpc::experimental::CreateCustomChannelWithInterceptors(
+      address, grpc::InsecureChannelCredentials(), LargeMessages(), std::move(interceptors)));
 }
 
 std::unique_ptr<grpc::ClientContext> ContextWithDeadline(double seconds) {

@@ -34,6 +34,8 @@ class TempDir {
 };
 
 std::unique_ptr<v1::PlaceRecognition::Stub> Connect(const std::string& address);
+// A stub whose every call carries `x-placerec-map: MAP` metadata (server/maps.h).
+std::unique_ptr<v1::PlaceRecognition::Stub> ConnectToMap(const std::string& address, const std::string& map);
 
 // A client context with a deadline `seconds` from now.
 std::unique_ptr<grpc::ClientContext> ContextWithDeadline(double seconds);
