@@ -57,7 +57,9 @@ services:
       - extractor
     healthcheck:
       # SERVING only once map a's index has been rebuilt from its database.
-      test: ["CMD", "placerec", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
+      # (A string, run by /bin/sh: podman-compose 1.0.3 consumes a list's
+      # "CMD" for the first replica of a service and fails the second.)
+      test: placerec health --server 127.0.0.1:50051 --timeout 3
       interval: 10s
       timeout: 5s
       retries: 3
@@ -78,7 +80,7 @@ services:
     depends_on:
       - extractor
     healthcheck:
-      test: ["CMD", "placerec", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
+      test: placerec health --server 127.0.0.1:50051 --timeout 3
       interval: 10s
       timeout: 5s
       retries: 3
@@ -99,7 +101,7 @@ services:
       - --workers=2
       - --max-connection-age=60
     healthcheck:
-      test: ["CMD", "placerec", "health", "--server", "127.0.0.1:50052", "--timeout", "3"]
+      test: placerec health --server 127.0.0.1:50052 --timeout 3
       interval: 10s
       timeout: 5s
       retries: 3

@@ -11,6 +11,7 @@
 #
 #   bash scripts/setup.sh --containers    # podman, podman-compose, runc, mmdebstrap
 #   bash scripts/compose_test.sh          # BIN=build/bin, PLACEREC_DATA=../shared/data
+#   REUSE_IMAGES=1 bash scripts/compose_test.sh   # the images of an earlier run (only docker/*.yaml changed)
 #
 # Exit 77 (skipped) without the shared photos or without podman.
 set -euo pipefail
@@ -47,6 +48,10 @@ export CONTAINERS_CONF="$work/containers.conf"
 compose=(podman-compose -p "$project" -f "$root/docker/compose.yaml")
 finish() {
   "${compose[@]}" down -v > "$work/down.log" 2>&1 || cat "$work/down.log" >&2
+  # What podman-compose 1.0.3 leaves behind: its network, and anything of a failed `up`.
+  podman ps -aq --filter "label=io.podman.compose.project=$project" | xargs -r podman rm -f > /dev/null
+  podman volume ls -q --filter "label=io.podman.compose.project=$project" | xargs -r podman volume rm -f > /dev/null
+  podman network rm -f "${project}_default" > /dev/null 2>&1 || true
   rm -rf "$work"
 }
 trap finish EXIT
@@ -67,11 +72,17 @@ if ! podman image exists docker.io/library/debian:bookworm; then
   podman import --change 'CMD ["bash"]' "$work/rootfs.tar" docker.io/library/debian:bookworm > /dev/null
   rm -f "$work/rootfs.tar"
 fi
-echo "compose_test: building placerec and placerec-nginx ($(elapsed))"
-podman build --pull=never -t placerec:latest -f "$root/docker/Dockerfile" "$root" > "$work/build.log" 2>&1 ||
-  { tail -n 40 "$work/build.log" >&2; exit 1; }
-podman build --pull=never -t placerec-nginx:latest "$root/docker/nginx" > "$work/build-nginx.log" 2>&1 ||
-  { tail -n 40 "$work/build-nginx.log" >&2; exit 1; }
+if [ "${REUSE_IMAGES:-0}" = 1 ] && podman image exists placerec:latest && podman image exists placerec-nginx:latest; then
+  echo "compose_test: REUSE_IMAGES=1: the images already built"
+else
+  echo "compose_test: building placerec and placerec-nginx ($(elapsed))"
+  # --ignorefile: podman 4.3 does not read docker/Dockerfile.dockerignore by itself.
+  podman build --pull=never --ignorefile "$root/docker/Dockerfile.dockerignore" -t placerec:latest \
+    -f "$root/docker/Dockerfile" "$root" > "$work/build.log" 2>&1 ||
+    { tail -n 40 "$work/build.log" >&2; exit 1; }
+  podman build --pull=never -t placerec-nginx:latest "$root/docker/nginx" > "$work/build-nginx.log" 2>&1 ||
+    { tail -n 40 "$work/build-nginx.log" >&2; exit 1; }
+fi
 
 echo "compose_test: starting nginx, index-a, index-b and 2 extractors ($(elapsed))"
 "${compose[@]}" up -d > "$work/up.log" 2>&1 || { cat "$work/up.log" >&2; fail "compose up"; }

@@ -18,6 +18,7 @@ without Docker or Kubernetes can (server/README.md "Deployment"):
 import glob
 import os
 import re
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -96,9 +97,11 @@ def check_compose(source, server_flags, health_flags):
             args = service.get("command", [])
             check_flags(where, args, server_flags)
             test = service.get("healthcheck", {}).get("test", [])
-            if test[:3] != ["CMD", "placerec", "health"]:
+            # A string is run by the shell (CMD-SHELL); a list is ["CMD", ...].
+            test = shlex.split(test) if isinstance(test, str) else test[1:] if test[:1] == ["CMD"] else []
+            if test[:2] != ["placerec", "health"]:
                 fail(where, "no `placerec health` check")
-            check_flags(where + " healthcheck", test[3:], health_flags)
+            check_flags(where + " healthcheck", test[2:], health_flags)
             if port_of(flag_value(test, "--server")) != port_of(flag_value(args, "--listen")):
                 fail(where, "the health check asks another port than --listen")
             for map_name in (flag_value(args, "--maps") or "").split(","):
