@@ -115,6 +115,7 @@ void WriteScene(JsonWriter& json, const placerec::v1::GetSceneResponse& scene) {
 
 void WriteStats(JsonWriter& json, const placerec::v1::GetStatsResponse& stats) {
   json.BeginObject();
+  json.Key("map_id").String(stats.map_id());
   json.Key("scenes").Integer(stats.scenes()).Key("rehearsed_frames").Integer(stats.rehearsed_frames());
   json.Key("objects").Integer(stats.objects());
   json.Key("index_objects").Integer(stats.index_objects());

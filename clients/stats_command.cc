@@ -19,8 +19,9 @@ struct StatsArgs {
 };
 
 void PrintText(const std::string& address, const placerec::v1::GetStatsResponse& s) {
-  std::printf("server %s, version %s, up %s, %d worker threads, %d frames queued\n", address.c_str(),
-              SanitizeForTerminal(s.version(), 64).c_str(), FormatDuration(s.uptime_s()).c_str(),
+  std::printf("server %s, map %s, version %s, up %s, %d worker threads, %d frames queued\n", address.c_str(),
+              SanitizeForTerminal(s.map_id(), 64).c_str(), SanitizeForTerminal(s.version(), 64).c_str(),
+              FormatDuration(s.uptime_s()).c_str(),
               s.worker_threads(), s.queued_frames());
   std::printf("  scenes          %10lld   robots      %6lld\n", static_cast<long long>(s.scenes()),
               static_cast<long long>(s.robots()));
