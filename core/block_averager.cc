@@ -48,9 +48,14 @@ BlockAverager::BlockAverager(int width, int height, int reduction, PixelLayout l
       layout_(layout),
       bytes_per_pixel_(BytesPerPixel(layout)),
       reduced_((height + reduction - 1) / reduction, (width + reduction - 1) / reduction, CV_8UC3),
-      column_sums_(static_cast<std::size_t>(width) * static_cast<std::size_t>(bytes_per_pixel_), 0) {}
+      column_sums_(reduction > 1 ? static_cast<std::size_t>(width) * static_cast<std::size_t>(bytes_per_pixel_) : 0,
+                   0) {}
 
 void BlockAverager::AddRow(int y, const std::uint8_t* row) {
+  if (reduction_ == 1) {
+    CopyAsBgr(row, reduced_.ptr<std::uint8_t>(y));
+    return;
+  }
   std::uint32_t* sums = column_sums_.data();
   const std::size_t bytes = column_sums_.size();
   for (std::size_t i = 0; i < bytes; ++i) sums[i] += row[i];
@@ -74,6 +79,15 @@ void WriteMeans(const std::uint32_t* column_sums, int width, int reduction, int 
     out[3 * block] = static_cast<std::uint8_t>((sums[source.blue] + count / 2) / count);
     out[3 * block + 1] = static_cast<std::uint8_t>((sums[source.green] + count / 2) / count);
     out[3 * block + 2] = static_cast<std::uint8_t>((sums[source.red] + count / 2) / count);
+  }
+}
+
+void BlockAverager::CopyAsBgr(const std::uint8_t* row, std::uint8_t* bgr) const {
+  const ChannelSource source = SourceOf(layout_);
+  for (int x = 0; x < width_; ++x, row += bytes_per_pixel_, bgr += 3) {
+    bgr[0] = row[source.blue];
+    bgr[1] = row[source.green];
+    bgr[2] = row[source.red];
   }
 }
 

@@ -4,7 +4,8 @@
 // (one vectorisable add a byte, whatever the channel order) and, at the
 // block's last row, each block of reduction columns is summed and its mean
 // written as 8-bit BGR. The result is ceil(width / r) x ceil(height / r); an
-// edge block averages the pixels it has.
+// edge block averages the pixels it has. At reduction 1 each row is only
+// converted to BGR.
 //
 //   BlockAverager averager(width, height, 4, PixelLayout::kRgba);
 //   for (int y = 0; y < height; ++y) averager.AddRow(y, row(y));
@@ -43,6 +44,7 @@ class BlockAverager {
   cv::Mat& reduced() { return reduced_; }
 
  private:
+  void CopyAsBgr(const std::uint8_t* row, std::uint8_t* bgr) const;
   void WriteBlockRow(int y);
 
   int width_, height_, reduction_;

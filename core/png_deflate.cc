@@ -160,20 +160,6 @@ bool Unfilter(std::uint8_t filter, std::uint8_t* row, const std::uint8_t* previo
   }
 }
 
-// One unfiltered row as BGR: gray copied to three channels, alpha dropped.
-void ToBgr(const std::uint8_t* row, int width, PixelLayout layout, std::uint8_t* bgr) {
-  const int bpp = BytesPerPixel(layout);
-  if (layout == PixelLayout::kGray || layout == PixelLayout::kGrayAlpha) {
-    for (int x = 0; x < width; ++x, row += bpp, bgr += 3) bgr[0] = bgr[1] = bgr[2] = row[0];
-    return;
-  }
-  for (int x = 0; x < width; ++x, row += bpp, bgr += 3) {
-    bgr[0] = row[2];
-    bgr[1] = row[1];
-    bgr[2] = row[0];
-  }
-}
-
 struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
@@ -204,25 +190,15 @@ std::optional<cv::Mat> DecodePngWithLibdeflate(Bytes png, int reduction) {
   if (!rows) return std::nullopt;
   chunks->idat = {};
   const std::vector<std::uint8_t> zeros(stride, 0);
-  cv::Mat whole;
-  std::optional<BlockAverager> averager;
-  if (reduction == 1) {
-    whole.create(layout.height, layout.width, CV_8UC3);
-  } else {
-    averager.emplace(layout.width, layout.height, reduction, layout.pixels);
-  }
+  BlockAverager averager(layout.width, layout.height, reduction, layout.pixels);
   const std::uint8_t* previous = zeros.data();
   for (int y = 0; y < layout.height; ++y) {
     std::uint8_t* line = rows.get() + static_cast<std::size_t>(y) * (stride + 1);
     if (!Unfilter(line[0], line + 1, previous, stride, bpp)) return std::nullopt;
     previous = line + 1;
-    if (averager) {
-      averager->AddRow(y, line + 1);
-    } else {
-      ToBgr(line + 1, layout.width, layout.pixels, whole.ptr<std::uint8_t>(y));
-    }
+    averager.AddRow(y, line + 1);
   }
-  return averager ? averager->reduced() : whole;
+  return averager.reduced();
 }
 
 }  // namespace placerec

@@ -79,18 +79,13 @@ bool ReadRows(png_structp png, png_infop info, PngRun& run) {
   if (png_get_rowbytes(png, info) != static_cast<std::size_t>(width) * kChannels) {
     png_error(png, "unexpected row layout after the BGR transforms");
   }
-  if (run.reduction == 1) {
-    run.image.create(height, width, CV_8UC3);
-    for (int y = 0; y < height; ++y) png_read_row(png, run.image.ptr<std::uint8_t>(y), nullptr);
-  } else {
-    run.row.resize(static_cast<std::size_t>(width) * kChannels);
-    run.averager.emplace(width, height, run.reduction, PixelLayout::kBgr);
-    for (int y = 0; y < height; ++y) {
-      png_read_row(png, run.row.data(), nullptr);
-      run.averager->AddRow(y, run.row.data());
-    }
-    run.image = run.averager->reduced();
+  run.row.resize(static_cast<std::size_t>(width) * kChannels);
+  run.averager.emplace(width, height, run.reduction, PixelLayout::kBgr);
+  for (int y = 0; y < height; ++y) {
+    png_read_row(png, run.row.data(), nullptr);
+    run.averager->AddRow(y, run.row.data());
   }
+  run.image = run.averager->reduced();
   png_read_end(png, nullptr);
   return true;
 }
