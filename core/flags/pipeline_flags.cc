@@ -45,6 +45,10 @@ void PipelineFlags::Register(CLI::App& command) {
   command.add_option("--min-objects", options.saliency.min_objects,
                      "budget: fewest salient objects a frame keeps when it has that many")
       ->capture_default_str();
+  command.add_flag("--split-pieces,!--no-split-pieces", options.saliency.split_pieces,
+                   "budget: a frame with fewer than --min-objects salient objects has its oversized pieces "
+                   "split into superpixels and is judged again")
+      ->capture_default_str();
   command.add_option("--sift-min-side", options.sift.min_detection_side,
                      "frames whose longer side is below this are enlarged to it for SIFT (0: never)")
       ->capture_default_str();

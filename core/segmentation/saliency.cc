@@ -47,22 +47,23 @@ RegionSizes SizesOf(const SuperpixelGraph& graph, const Grouping& grouping) {
   return sizes;
 }
 
-// Gives every piece of an oversized object region (over max_area, or over
-// max_keypoints) a region of its own; the emptied region ids are then
-// compacted away.
-void SplitOversized(const SuperpixelGraph& graph, double max_area, double max_keypoints, Grouping& grouping) {
+// Gives every part of an oversized object region (over max_area, or over
+// max_keypoints) a region of its own, part_of naming each superpixel's part;
+// the emptied region ids are then compacted away.
+void SplitOversized(const SuperpixelGraph& graph, double max_area, double max_keypoints,
+                    const std::vector<int>& part_of, Grouping& grouping) {
   const RegionSizes sizes = SizesOf(graph, grouping);
-  std::vector<int> region_of_piece(static_cast<std::size_t>(graph.size()), -1);
+  std::vector<int> region_of_part(static_cast<std::size_t>(graph.size()), -1);
   for (std::size_t v = 0; v < grouping.region_of.size(); ++v) {
     const std::size_t r = static_cast<std::size_t>(grouping.region_of[v]);
     const bool oversized = sizes.area[r] > max_area || sizes.keypoints[r] > max_keypoints;
     if (grouping.region_kind[r] != RegionKind::kObject || !oversized) continue;
-    int& piece_region = region_of_piece[static_cast<std::size_t>(grouping.piece_of[v])];
-    if (piece_region < 0) {
-      piece_region = grouping.region_count();
+    int& part_region = region_of_part[static_cast<std::size_t>(part_of[v])];
+    if (part_region < 0) {
+      part_region = grouping.region_count();
       grouping.region_kind.push_back(RegionKind::kObject);
     }
-    grouping.region_of[v] = piece_region;
+    grouping.region_of[v] = part_region;
   }
   std::vector<int> compact(grouping.region_kind.size(), -1);
   std::vector<RegionKind> kinds;
@@ -116,15 +117,10 @@ void SelectByBudget(std::vector<Region>& regions, int frame_keypoints, double im
   }
 }
 
-}  // namespace
-
-std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
-                                   const SaliencyOptions& options) {
+// The regions of the grouping as it stands, each judged salient or not.
+std::vector<Region> JudgeRegions(const SuperpixelGraph& graph, const Grouping& grouping,
+                                 const SaliencyOptions& options) {
   const double image_area = static_cast<double>(graph.image_size.area());
-  if (options.split_oversized) {
-    const double keypoints = static_cast<double>(graph.keypoint_node.size());
-    SplitOversized(graph, options.max_area_fraction * image_area, options.max_keypoint_share * keypoints, grouping);
-  }
   std::vector<Region> regions(static_cast<std::size_t>(grouping.region_count()));
   for (std::size_t r = 0; r < regions.size(); ++r) regions[r].kind = grouping.region_kind[r];
   for (int v = 0; v < graph.size(); ++v) {
@@ -147,6 +143,28 @@ std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& group
     SelectByBudget(regions, frame_keypoints, image_area, options);
   }
   return regions;
+}
+
+int SalientCount(const std::vector<Region>& regions) {
+  return static_cast<int>(std::count_if(regions.begin(), regions.end(), [](const Region& r) { return r.salient; }));
+}
+
+}  // namespace
+
+std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
+                                   const SaliencyOptions& options) {
+  if (!options.split_oversized) return JudgeRegions(graph, grouping, options);
+  const double max_area = options.max_area_fraction * static_cast<double>(graph.image_size.area());
+  const double max_keypoints = options.max_keypoint_share * static_cast<double>(graph.keypoint_node.size());
+  SplitOversized(graph, max_area, max_keypoints, grouping.piece_of, grouping);
+  std::vector<Region> regions = JudgeRegions(graph, grouping, options);
+  const bool too_few = options.selection == SaliencyOptions::Selection::kBudget &&
+                       SalientCount(regions) < options.min_objects;
+  if (!options.split_pieces || !too_few) return regions;
+  std::vector<int> superpixel(static_cast<std::size_t>(graph.size()));
+  for (int v = 0; v < graph.size(); ++v) superpixel[static_cast<std::size_t>(v)] = v;
+  SplitOversized(graph, max_area, max_keypoints, superpixel, grouping);
+  return JudgeRegions(graph, grouping, options);
 }
 
 }  // namespace placerec

@@ -62,6 +62,14 @@ struct SaliencyOptions {
   // into its pieces (each large superpixel with the small ones given to it)
   // and judge those.
   bool split_oversized = true;
+  // When the budget then finds fewer than min_objects salient objects, a
+  // piece still over either bound (one large superpixel with its small
+  // ones: one textured wall of a corridor frame held 38% of its keypoints)
+  // is split into its superpixels, the finest parts the segmentation knows,
+  // and the frame judged again. Only then: on the Strecha photos, which
+  // have objects enough, splitting every such piece cut castle-P30's recall
+  // at 100% precision from 0.93 to 0.71 (core/README.md).
+  bool split_pieces = true;
 
   Status Validate() const;
 };

@@ -64,18 +64,17 @@ double Percentile(std::vector<double> values, double p) {
 }
 
 // The bounds: 5th to 95th percentile of the kept share inside 15% to
-// 50%, and no frame with >= 200 keypoints left with fewer than
-// `min_objects` objects (3; the corridor's 160x120 frames reach 2, see
-// core/README.md).
-void ExpectBounded(const char* set, const std::vector<FrameShare>& frames, double min_p5 = 0.15,
-                   int min_objects = 3) {
+// 50%, and no frame with >= 200 keypoints left with fewer than 3 objects.
+void ExpectBounded(const char* set, const std::vector<FrameShare>& frames) {
+  constexpr double kMinP5 = 0.15;
+  constexpr int kMinObjects = 3;
   ASSERT_FALSE(frames.empty()) << set;
   std::vector<double> shares, objects;
   for (const FrameShare& f : frames) {
     shares.push_back(f.share);
     objects.push_back(f.objects);
     if (f.keypoints >= 200) {
-      EXPECT_GE(f.objects, min_objects) << f.path << ": " << f.keypoints << " keypoints";
+      EXPECT_GE(f.objects, kMinObjects) << f.path << ": " << f.keypoints << " keypoints";
     }
   }
   const double p5 = Percentile(shares, 0.05), p50 = Percentile(shares, 0.5), p95 = Percentile(shares, 0.95);
@@ -83,7 +82,7 @@ void ExpectBounded(const char* set, const std::vector<FrameShare>& frames, doubl
               "p95 %.0f\n",
               set, frames.size(), 100 * p5, 100 * p50, 100 * p95, Percentile(objects, 0.05),
               Percentile(objects, 0.5), Percentile(objects, 0.95));
-  EXPECT_GE(p5, min_p5) << set;
+  EXPECT_GE(p5, kMinP5) << set;
   EXPECT_LE(p95, 0.50) << set;
 }
 
@@ -103,9 +102,38 @@ TEST(SaliencyBudget, HoldsOnTheCorridorFrames) {
   std::vector<std::string> paths = Files(root / "corridor" / "ref", ".jpg");
   for (std::string& p : Files(root / "corridor" / "query", ".jpg")) paths.push_back(std::move(p));
   ASSERT_EQ(paths.size(), 222u);
-  // Not yet the bounds here (p5 13.7%, 12 frames with 2 objects on
-  // 2026-12-17): what holds is asserted, so that it cannot get worse.
-  ExpectBounded("corridor", Measure(paths), 0.13, 1);
+  ExpectBounded("corridor", Measure(paths));
+}
+
+// What holds the corridor's frames to the bounds: a frame whose pieces are
+// too big to be objects (ref/0000043: one piece of 25 superpixels holds 54%
+// of its keypoints) gets its objects from their superpixels; without the
+// second split it keeps one, and a Strecha frame, which has objects
+// enough, is judged the same either way.
+TEST(SaliencyBudget, OversizedPiecesAreSplitOnlyWhenTheFrameHasTooFewObjects) {
+  PLACEREC_REQUIRE_DATA();
+  const std::filesystem::path root = *testing::DataRoot();
+  PipelineOptions coarse;
+  coarse.saliency.split_pieces = false;
+  Pipeline with_split{PipelineOptions{}}, without_split{coarse};
+  const auto describe = [](Pipeline& pipeline, const std::filesystem::path& path) {
+    Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(path.string()));
+    EXPECT_TRUE(scene.ok()) << path << ": " << scene.status().ToString();
+    return scene.ok() ? std::move(*scene) : SceneDescription{};
+  };
+  const std::filesystem::path corridor = root / "corridor" / "ref" / "0000043.jpg";
+  const SceneDescription split = describe(with_split, corridor);
+  const SceneDescription unsplit = describe(without_split, corridor);
+  EXPECT_LT(unsplit.salient_objects.size(), 3u);
+  EXPECT_GE(split.salient_objects.size(), 3u);
+  EXPECT_LE(split.sift_kept, split.sift_total / 2);
+
+  const std::string facade = testing::StrechaImages("strecha-768/castle-P30").front();
+  const SceneDescription a = describe(with_split, facade);
+  const SceneDescription b = describe(without_split, facade);
+  ASSERT_GE(b.salient_objects.size(), 3u);
+  EXPECT_EQ(a.salient_objects.size(), b.salient_objects.size());
+  EXPECT_EQ(a.sift_kept, b.sift_kept);
 }
 
 TEST(SaliencyBudget, HoldsOnSamplePhotographsOfOtherKinds) {
