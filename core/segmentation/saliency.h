@@ -80,7 +80,8 @@ double Saliency(double area, int sift_count, double beta);
 // One Region per grouping region with area, SIFT count, bbox and saliency;
 // `salient` set by eq. (3), min_sift and max_area_fraction. With
 // split_oversized, oversized object regions are first split into their
-// pieces, which rewrites grouping.region_of and grouping.region_kind.
+// pieces (and, with split_pieces, into superpixels when too few objects
+// result), which rewrites grouping.region_of and grouping.region_kind.
 std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& grouping,
                                    const SaliencyOptions& options);
 
