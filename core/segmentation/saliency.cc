@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 namespace placerec {
 
@@ -162,7 +163,7 @@ std::vector<Region> MeasureRegions(const SuperpixelGraph& graph, Grouping& group
                        SalientCount(regions) < options.min_objects;
   if (!options.split_pieces || !too_few) return regions;
   std::vector<int> superpixel(static_cast<std::size_t>(graph.size()));
-  for (int v = 0; v < graph.size(); ++v) superpixel[static_cast<std::size_t>(v)] = v;
+  std::iota(superpixel.begin(), superpixel.end(), 0);  // each superpixel a part of its own
   SplitOversized(graph, max_area, max_keypoints, superpixel, grouping);
   return JudgeRegions(graph, grouping, options);
 }
