@@ -125,6 +125,7 @@ void WriteStats(JsonWriter& json, const placerec::v1::GetStatsResponse& stats) {
   json.Key("landmarks").Integer(stats.landmarks());
   json.Key("index_memory_bytes").Integer(stats.index_memory_bytes());
   json.Key("database_bytes").Integer(stats.database_bytes());
+  json.Key("sqlite_memory_bytes").Integer(stats.sqlite_memory_bytes());
   json.Key("uptime_s").Number(stats.uptime_s());
   json.Key("queued_frames").Integer(stats.queued_frames());
   json.Key("worker_threads").Integer(stats.worker_threads());

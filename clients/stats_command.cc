@@ -32,7 +32,8 @@ void PrintText(const std::string& address, const placerec::v1::GetStatsResponse&
               static_cast<long long>(s.index_objects()));
   std::printf("  descriptors     %10lld\n", static_cast<long long>(s.descriptors()));
   std::printf("  index memory    %10.1f MB\n", static_cast<double>(s.index_memory_bytes()) / 1e6);
-  std::printf("  database        %10.1f MB\n", static_cast<double>(s.database_bytes()) / 1e6);
+  std::printf("  database        %10.1f MB   SQLite memory %6.1f MB\n", static_cast<double>(s.database_bytes()) / 1e6,
+              static_cast<double>(s.sqlite_memory_bytes()) / 1e6);
   const placerec::v1::Retention& r = s.retention();
   const std::string max_scenes = r.max_scenes() > 0 ? std::to_string(r.max_scenes()) : "no limit";
   const std::string max_bytes = r.max_index_bytes() > 0 ? std::to_string(r.max_index_bytes() / 1000000) + " MB" : "no limit";

@@ -129,6 +129,7 @@ void ToProto(const ServerStats& stats, v1::GetStatsResponse* out) {
   out->set_landmarks(static_cast<std::int64_t>(stats.index.landmarks));
   out->set_index_memory_bytes(static_cast<std::int64_t>(stats.index.memory_bytes));
   out->set_database_bytes(stats.database_bytes());
+  out->set_sqlite_memory_bytes(stats.sqlite_memory_bytes);
   out->set_uptime_s(stats.uptime_s);
   out->set_queued_frames(stats.frames_in_flight);
   out->set_worker_threads(stats.worker_threads);

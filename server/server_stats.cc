@@ -14,6 +14,7 @@ Result<ServerStats> ReadServerStats(ServiceContext& context) {
   stats.worker_threads = context.processor.worker_threads();
   stats.limits = context.database.options().retention;
   stats.retention = context.retention.counts();
+  stats.sqlite_memory_bytes = storage::SqliteMemoryBytes();
   context.metrics.RecordRetention(context.map, stats.limits, stats.retention);
   return stats;
 }

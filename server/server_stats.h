@@ -10,6 +10,7 @@
 #include "core/status.h"
 #include "server/service_context.h"
 #include "storage/retention.h"
+#include "storage/sqlite_memory.h"
 #include "storage/store.h"
 
 namespace placerec::server {
@@ -22,6 +23,7 @@ struct ServerStats {
   int worker_threads = 0;      // pipelines running at once
   RetentionOptions limits;     // --max-scenes, --max-index-bytes
   SceneRetention::Counts retention;  // evictions and forgets since the start
+  std::int64_t sqlite_memory_bytes = 0;  // SQLite's heap, process-wide (storage/sqlite_memory.h)
 
   // The database file, its -wal and its -descriptors file.
   std::int64_t database_bytes() const {

@@ -2,6 +2,7 @@
 # module that includes sqlite3.h.
 add_library(placerec_storage
   sqlite_handle.cc
+  sqlite_memory.cc
   schema.cc
   blob_codec.cc
   descriptor_file.cc

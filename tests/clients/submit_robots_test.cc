@@ -99,6 +99,7 @@ TEST_F(SubmitRobotsTest, EachRobotOfASequenceHasItsOwnStreamAndTheFilterKeepsOne
   const CliResult stats = Placerec({"stats", "--json"});
   EXPECT_EQ(Number(JsonObject(stats.out), "robots"), 2);
   EXPECT_EQ(Number(JsonObject(stats.out), "scenes"), 9);
+  EXPECT_GT(Number(JsonObject(stats.out), "sqlite_memory_bytes"), 0) << "the server's SQLite caches are reported";
 }
 
 TEST_F(SubmitRobotsTest, ImagesCarryTheirModificationTimesAndRefusedFramesFailTheRun) {

@@ -2,12 +2,14 @@
 // and read back exactly (ForEachDecision, GetScene, ListScenes, ListLoops,
 // ListRobots, Counts), a rehearsed frame's rows, and bad input refused with
 // nothing written. The writer itself (group commit, queue, locks, Flush,
-// the WAL) is sqlite_store_writer_test.cc.
+// the WAL) is sqlite_store_writer_test.cc. SQLite's memory as GetStats
+// reports it (SqliteMemoryBytes).
 #include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "storage/sqlite_memory.h"
 #include "storage/store.h"
 #include "tests/storage/store_test_support.h"
 
@@ -399,6 +401,25 @@ TEST_F(SqliteStoreTest, BadInputIsRefusedAndWritesNothing) {
   EXPECT_TRUE(store->WriteFrame(frames[1]).ok());
   EXPECT_TRUE(store->WriteFrame(frames[2]).ok());
   EXPECT_EQ(ReadAll(*store).size(), 3u);
+}
+
+// GetStats reports SQLite's heap so that the soak can tell it from a leak:
+// the writer's page cache fills as frames are written (about 1.6 kB a frame
+// of these) and is given back when the store closes.
+TEST_F(SqliteStoreTest, SqliteMemoryGrowsAsPagesAreWrittenAndIsGivenBackOnClose) {
+  std::int64_t early = 0, late = 0;
+  {
+    std::unique_ptr<Store> store = OpenStore(OptionsAt(path()));
+    ASSERT_NE(store, nullptr);
+    for (int i = 1; i <= 2000; ++i) {
+      FrameRecord frame{PlainDecision(RandomScene(SceneId{i}, "r1", i, 4, 40, rng_)), 1000.0 + i, {}};
+      ASSERT_TRUE(store->WriteFrame(frame).ok());
+      if (i == 100) early = storage::SqliteMemoryBytes();
+    }
+    late = storage::SqliteMemoryBytes();
+  }
+  EXPECT_GT(late, early + (1 << 20)) << "1,900 more frames' pages are in the writer's cache";
+  EXPECT_LT(storage::SqliteMemoryBytes(), early) << "closing the store gives its caches back";
 }
 
 }  // namespace
