@@ -47,7 +47,12 @@ Metrics::Metrics()
       retention_(prometheus::BuildGauge()
                      .Name("placerec_retention")
                      .Help("Retention's limits (0: none) and the scenes evicted and forgotten since the start, by map and kind")
-                     .Register(*registry_)) {}
+                     .Register(*registry_)),
+      sqlite_memory_(prometheus::BuildGauge()
+                         .Name("placerec_sqlite_memory_bytes")
+                         .Help("SQLite's heap in the process, every map's page caches together")
+                         .Register(*registry_)
+                         .Add({})) {}
 
 Metrics::~Metrics() = default;
 
@@ -89,6 +94,8 @@ void Metrics::RecordFrame(const FrameTimings& t) {
 }
 
 void Metrics::RecordQueueDepth(int in_flight) { queue_depth_.Set(in_flight); }
+
+void Metrics::RecordSqliteMemory(std::int64_t bytes) { sqlite_memory_.Set(static_cast<double>(bytes)); }
 
 void Metrics::RecordIndex(const std::string& map, const PlaceDatabaseStats& s) {
   index_.Add({{"map", map}, {"kind", "scenes"}}).Set(static_cast<double>(s.scenes));

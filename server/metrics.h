@@ -1,6 +1,6 @@
 // Prometheus metrics of the service, served on an HTTP port of their own:
 // requests by method and status, latency per method and per pipeline stage,
-// queue depth, index size and commit latency.
+// queue depth, index size, SQLite's memory and commit latency.
 //
 //   Metrics metrics;
 //   Status s = metrics.Serve("127.0.0.1:9464");   // optional: without it nothing is exposed
@@ -9,6 +9,7 @@
 // Thread-safe (prometheus-cpp families and metrics lock internally).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -45,6 +46,7 @@ class Metrics {
   void RecordQueueDepth(int in_flight);
   void RecordIndex(const std::string& map, const PlaceDatabaseStats& stats);
   void RecordRetention(const std::string& map, const RetentionOptions& limits, const SceneRetention::Counts& counts);
+  void RecordSqliteMemory(std::int64_t bytes);
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
@@ -56,6 +58,7 @@ class Metrics {
   prometheus::Gauge& queue_depth_;
   prometheus::Family<prometheus::Gauge>& index_;
   prometheus::Family<prometheus::Gauge>& retention_;
+  prometheus::Gauge& sqlite_memory_;
 };
 
 }  // namespace placerec::server

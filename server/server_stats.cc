@@ -15,6 +15,7 @@ Result<ServerStats> ReadServerStats(ServiceContext& context) {
   stats.limits = context.database.options().retention;
   stats.retention = context.retention.counts();
   stats.sqlite_memory_bytes = storage::SqliteMemoryBytes();
+  context.metrics.RecordSqliteMemory(stats.sqlite_memory_bytes);
   context.metrics.RecordRetention(context.map, stats.limits, stats.retention);
   return stats;
 }

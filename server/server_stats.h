@@ -31,7 +31,7 @@ struct ServerStats {
   }
 };
 
-// Reads the figures and records the index gauges (metrics.h).
+// Reads the figures and records the index and SQLite gauges (metrics.h).
 Result<ServerStats> ReadServerStats(ServiceContext& context);
 
 }  // namespace placerec::server

@@ -61,6 +61,10 @@ TEST(Observability, HealthMetricsAndDeadlines) {
   EXPECT_NE(metrics.find("placerec_requests_total{code=\"OK\",method=\"GetStats\"} 1"), std::string::npos);
   EXPECT_NE(metrics.find("placerec_stage_seconds_count{stage=\"sift\"} 1"), std::string::npos);
   EXPECT_NE(metrics.find("placerec_commit_seconds_count 1"), std::string::npos);
+  EXPECT_NE(metrics.find("placerec_sqlite_memory_bytes " + std::to_string(stats.sqlite_memory_bytes())),
+            std::string::npos)
+      << "the gauge is what GetStats read";
+  EXPECT_GT(stats.sqlite_memory_bytes(), 0);
   EXPECT_EQ(server.Terminate(), 0) << server.log();
 }
 
