@@ -49,15 +49,16 @@ rate=$(python3 -c "import sys; print(round(0.7 * float(sys.argv[1]) / int(sys.ar
 echo "soak: capacity ${capacity} frames/s; ${duration} s at 70% (${rate} frames/s per robot, ${robots} robots)"
 
 sample() {
-  local rss fds threads wal index files
-  index=$("$bin/placerec" stats --server "$address" --json |
-          python3 -c "import json,sys; s = json.load(sys.stdin); print(s['index_memory_bytes'] // 1024, s['sqlite_memory_bytes'] // 1024)")
+  local memory rss fds threads wal index sqlite files
+  memory=$("$bin/placerec" stats --server "$address" --json |
+           python3 -c "import json,sys; s = json.load(sys.stdin); print(s['index_memory_bytes'] // 1024, s['sqlite_memory_bytes'] // 1024)")
+  read -r index sqlite <<<"$memory"
   rss=$(awk '/VmRSS/ {print $2}' "/proc/$server_pid/status")
   threads=$(awk '/Threads/ {print $2}' "/proc/$server_pid/status")
   fds=$(ls "/proc/$server_pid/fd" | wc -l)
   wal=$(stat -c %s "$work/soak.db-wal" 2>/dev/null || echo 0)
   files=$(( ($(stat -c %s "$work/soak.db") + $(stat -c %s "$work/soak.db-descriptors")) / 1024 ))
-  echo "$(date +%s) $rss $fds $threads $wal ${index% *} $files ${index#* }"
+  echo "$(date +%s) $rss $fds $threads $wal $index $files $sqlite"
 }
 "$bin/placerec-load" --server "$address" --sequence "$sequence" --robots "$robots" --rate "$rate" \
   --duration "$duration" --json >"$work/soak.json" &

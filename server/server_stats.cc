@@ -1,5 +1,7 @@
 #include "server/server_stats.h"
 
+#include "storage/sqlite_memory.h"
+
 namespace placerec::server {
 
 Result<ServerStats> ReadServerStats(ServiceContext& context) {

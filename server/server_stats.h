@@ -10,7 +10,6 @@
 #include "core/status.h"
 #include "server/service_context.h"
 #include "storage/retention.h"
-#include "storage/sqlite_memory.h"
 #include "storage/store.h"
 
 namespace placerec::server {
