@@ -41,7 +41,7 @@ void SquaredDistancesPortable(const std::int16_t* query, const std::int32_t* que
 
 #if PLACEREC_X86
 // Eight 8-lane sums at once: result lane i = the sum of v[i]'s lanes.
-__attribute__((target("avx2"))) __m256i HorizontalSums8(const __m256i v[8]) {
+__attribute__((target("avx2"), always_inline)) inline __m256i HorizontalSums8(const __m256i v[8]) {
   const __m256i s01 = _mm256_hadd_epi32(v[0], v[1]);
   const __m256i s23 = _mm256_hadd_epi32(v[2], v[3]);
   const __m256i s45 = _mm256_hadd_epi32(v[4], v[5]);
@@ -108,39 +108,50 @@ __attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* qu
   }
 }
 
-// The two nearest of the first `pairs` * 2 train rows for four query rows,
-// kept in the vector lanes as the distances come (lane 2r + c follows query
-// row r over the train rows of parity c, so each lane sees its rows in
-// increasing order and strict comparisons keep the lower row on ties); then
-// the two parities of each query row merged. Saves the scan over a stored
-// distance row, a quarter of the time.
-__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* query, const std::int32_t* query_norms,
-                                                     const std::int16_t* train, const std::int32_t* train_norms,
-                                                     int pairs, NearestTwo* out) {
-  const __m256i query_norm = _mm256_setr_epi32(query_norms[0], query_norms[0], query_norms[1], query_norms[1],
-                                               query_norms[2], query_norms[2], query_norms[3], query_norms[3]);
-  __m256i best = _mm256_set1_epi32(NearestTwo::kNone);
-  __m256i second = best;
-  __m256i best_row = _mm256_set1_epi32(-1);
-  __m256i row = _mm256_setr_epi32(0, 1, 0, 1, 0, 1, 0, 1);
-  const __m256i two = _mm256_set1_epi32(2);
-  for (int p = 0; p < pairs; ++p) {
-    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
-    const __m256i dots = Dots4x2Avx2(query, t0, t0 + kDescriptorLength);
-    std::int64_t norm_pair;  // train_norms[2p], train_norms[2p + 1]
-    std::memcpy(&norm_pair, train_norms + 2 * p, sizeof(norm_pair));
-    const __m256i squared = _mm256_sub_epi32(_mm256_add_epi32(query_norm, _mm256_set1_epi64x(norm_pair)),
-                                             _mm256_slli_epi32(dots, 1));
-    const __m256i closer = _mm256_cmpgt_epi32(best, squared);
-    second = _mm256_min_epi32(second, _mm256_max_epi32(best, squared));
-    best = _mm256_min_epi32(best, squared);
-    best_row = _mm256_blendv_epi8(best_row, row, closer);
-    row = _mm256_add_epi32(row, two);
-  }
+// The two nearest train rows of four query rows, two train rows at a time:
+// lane 2r + c follows query row r over the train rows of parity c, so each
+// lane sees its rows in increasing order and strict comparisons keep the
+// lower row on ties; the two parities of each query row are merged at the
+// end. Keeping them in registers saves the scan over a stored distance
+// row, a quarter of the time.
+struct NearestLanes {
+  __m256i query_norm, best, second, best_row, row;
+};
+
+__attribute__((target("avx2"), always_inline)) inline NearestLanes StartLanes(const std::int32_t* query_norms) {
+  NearestLanes l;
+  l.query_norm = _mm256_setr_epi32(query_norms[0], query_norms[0], query_norms[1], query_norms[1], query_norms[2],
+                                   query_norms[2], query_norms[3], query_norms[3]);
+  l.best = _mm256_set1_epi32(NearestTwo::kNone);
+  l.second = l.best;
+  l.best_row = _mm256_set1_epi32(-1);
+  l.row = _mm256_setr_epi32(0, 1, 0, 1, 0, 1, 0, 1);
+  return l;
+}
+
+// Offers the next two train rows (their dot products, lane 2r + c, and
+// their norms at norms_of_pair) to every lane.
+__attribute__((target("avx2"), always_inline)) inline void OfferPair(NearestLanes& l, __m256i dots,
+                                                                      const std::int32_t* norms_of_pair) {
+  std::int64_t norm_pair;
+  std::memcpy(&norm_pair, norms_of_pair, sizeof(norm_pair));
+  const __m256i squared =
+      _mm256_sub_epi32(_mm256_add_epi32(l.query_norm, _mm256_set1_epi64x(norm_pair)), _mm256_slli_epi32(dots, 1));
+  const __m256i closer = _mm256_cmpgt_epi32(l.best, squared);
+  l.second = _mm256_min_epi32(l.second, _mm256_max_epi32(l.best, squared));
+  l.best = _mm256_min_epi32(l.best, squared);
+  l.best_row = _mm256_blendv_epi8(l.best_row, l.row, closer);
+  l.row = _mm256_add_epi32(l.row, _mm256_set1_epi32(2));
+}
+
+// Inlined into each kernel, so that the kernel's own exit clears the upper
+// halves (vzeroupper): a call out of the AVX-512 loop left them dirty, and
+// the SSE code that followed (RANSAC) ran at half speed.
+__attribute__((target("avx2"), always_inline)) inline void StoreNearest(const NearestLanes& l, NearestTwo* out) {
   alignas(32) std::int32_t b[8], s[8], i[8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(b), best);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(s), second);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(i), best_row);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(b), l.best);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s), l.second);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(i), l.best_row);
   for (int r = 0; r < kTile; ++r) {
     const int even = 2 * r, odd = 2 * r + 1;
     const bool even_wins = b[even] < b[odd] || (b[even] == b[odd] && i[even] < i[odd]);
@@ -150,11 +161,97 @@ __attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* query, c
     n.second_squared = std::min({std::max(b[even], b[odd]), s[even], s[odd]});
   }
 }
+
+__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* query, const std::int32_t* query_norms,
+                                                     const std::int16_t* train, const std::int32_t* train_norms,
+                                                     int pairs, NearestTwo* out) {
+  NearestLanes lanes = StartLanes(query_norms);
+  for (int p = 0; p < pairs; ++p) {
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    OfferPair(lanes, Dots4x2Avx2(query, t0, t0 + kDescriptorLength), train_norms + 2 * p);
+  }
+  StoreNearest(lanes, out);
+}
+
+// The AVX-512 VNNI kernels: the AVX2 kernels' 4 x 2 tile, 32 values a step,
+// each product and its sum one instruction (vpdpwssd: 16-bit pairs
+// multiplied and added into 32 bits), the same exact integers.
+#define PLACEREC_AVX512 "avx2,avx512f,avx512bw,avx512vnni"
+
+// The 16 lanes folded to 8. (GCC 12's _mm512_castsi512_si256 and unmasked
+// extract read an undefined register and warn; the masked extract does not.)
+__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Fold512(__m512i v) {
+  return _mm256_add_epi32(_mm512_maskz_extracti64x4_epi64(0xFF, v, 0), _mm512_maskz_extracti64x4_epi64(0xFF, v, 1));
+}
+
+__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Dots4x2Avx512(const std::int16_t* query,
+                                                                                    const std::int16_t* t0,
+                                                                                    const std::int16_t* t1) {
+  constexpr int kStep = 32;
+  const std::int16_t* q0 = query;
+  const std::int16_t* q1 = query + kDescriptorLength;
+  const std::int16_t* q2 = query + 2 * kDescriptorLength;
+  const std::int16_t* q3 = query + 3 * kDescriptorLength;
+  __m512i a00 = _mm512_setzero_si512(), a01 = a00, a10 = a00, a11 = a00;
+  __m512i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
+#pragma GCC unroll 4
+  for (int k = 0; k < kDescriptorLength; k += kStep) {
+    const __m512i b0 = _mm512_loadu_si512(t0 + k);
+    const __m512i b1 = _mm512_loadu_si512(t1 + k);
+    __m512i a = _mm512_loadu_si512(q0 + k);
+    a00 = _mm512_dpwssd_epi32(a00, a, b0);
+    a01 = _mm512_dpwssd_epi32(a01, a, b1);
+    a = _mm512_loadu_si512(q1 + k);
+    a10 = _mm512_dpwssd_epi32(a10, a, b0);
+    a11 = _mm512_dpwssd_epi32(a11, a, b1);
+    a = _mm512_loadu_si512(q2 + k);
+    a20 = _mm512_dpwssd_epi32(a20, a, b0);
+    a21 = _mm512_dpwssd_epi32(a21, a, b1);
+    a = _mm512_loadu_si512(q3 + k);
+    a30 = _mm512_dpwssd_epi32(a30, a, b0);
+    a31 = _mm512_dpwssd_epi32(a31, a, b1);
+  }
+  const __m256i acc[8] = {Fold512(a00), Fold512(a01), Fold512(a10), Fold512(a11),
+                          Fold512(a20), Fold512(a21), Fold512(a30), Fold512(a31)};
+  return HorizontalSums8(acc);
+}
+
+__attribute__((target(PLACEREC_AVX512))) void SquaredDistancesAvx512(const std::int16_t* query,
+                                                                      const std::int32_t* query_norms,
+                                                                      const std::int16_t* train,
+                                                                      const std::int32_t* train_norms,
+                                                                      int train_rows, std::int32_t* out) {
+  for (int j = 0; j < train_rows; j += 2) {
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    alignas(32) std::int32_t dots[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(dots), Dots4x2Avx512(query, t0, t0 + kDescriptorLength));
+    for (int r = 0; r < kTile; ++r) {
+      std::int32_t* row_out = out + static_cast<std::ptrdiff_t>(r) * train_rows + j;
+      row_out[0] = query_norms[r] + train_norms[j] - 2 * dots[2 * r];
+      row_out[1] = query_norms[r] + train_norms[j + 1] - 2 * dots[2 * r + 1];
+    }
+  }
+}
+
+__attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::int16_t* query,
+                                                                const std::int32_t* query_norms,
+                                                                const std::int16_t* train,
+                                                                const std::int32_t* train_norms, int pairs,
+                                                                NearestTwo* out) {
+  NearestLanes lanes = StartLanes(query_norms);
+  for (int p = 0; p < pairs; ++p) {
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    OfferPair(lanes, Dots4x2Avx512(query, t0, t0 + kDescriptorLength), train_norms + 2 * p);
+  }
+  StoreNearest(lanes, out);
+}
+#undef PLACEREC_AVX512
 #endif
 
 SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
 #if PLACEREC_X86
   if (kernel == DistanceKernel::kAvx2) return SquaredDistancesAvx2;
+  if (kernel == DistanceKernel::kAvx512Vnni) return SquaredDistancesAvx512;
 #endif
   return SquaredDistancesPortable;
 }
@@ -224,14 +321,30 @@ bool KernelSupported(DistanceKernel kernel) {
 #else
       return false;
 #endif
+    case DistanceKernel::kAvx512Vnni:
+#if PLACEREC_X86
+      // GCC's checks of AVX-512 features include the OS saving the zmm state.
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
+             __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vnni");
+#else
+      return false;
+#endif
   }
   return false;
 }
 
+std::span<const DistanceKernel> AllDistanceKernels() {
+  static constexpr DistanceKernel kAll[] = {DistanceKernel::kPortable, DistanceKernel::kAvx2,
+                                            DistanceKernel::kAvx512Vnni};
+  return kAll;
+}
+
 DistanceKernel BestDistanceKernel() {
   // Thread-safe static initialisation: the CPU is asked once.
-  static const DistanceKernel best =
-      KernelSupported(DistanceKernel::kAvx2) ? DistanceKernel::kAvx2 : DistanceKernel::kPortable;
+  static const DistanceKernel best = [] {
+    const std::span<const DistanceKernel> all = AllDistanceKernels();
+    return *std::find_if(all.rbegin(), all.rend(), KernelSupported);
+  }();
   return best;
 }
 
@@ -241,6 +354,8 @@ const char* KernelName(DistanceKernel kernel) {
       return "portable";
     case DistanceKernel::kAvx2:
       return "avx2";
+    case DistanceKernel::kAvx512Vnni:
+      return "avx512-vnni";
   }
   return "?";
 }
@@ -286,13 +401,15 @@ void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, 
 }
 
 #if PLACEREC_X86
-// AVX2 without the back direction: the neighbours kept in registers.
-void NearestTwoInRegisters(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out) {
+// A vector kernel without the back direction: the neighbours kept in registers.
+void NearestTwoInRegisters(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
+                           std::span<NearestTwo> out) {
+  const auto nearest_two = kernel == DistanceKernel::kAvx512Vnni ? NearestTwoAvx512 : NearestTwoAvx2;
   const int pairs = train.rows() / 2;
   const int last = train.rows() - 1;  // the odd row out, if any
   for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
     NearestTwo tile[kTile];
-    NearestTwoAvx2(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), pairs, tile);
+    nearest_two(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), pairs, tile);
     if (train.rows() % 2 == 1) {
       std::int32_t squared[kTile];
       SquaredDistancesPortable(query.row(q0), query.squared_norms() + q0, train.row(last),
@@ -303,6 +420,7 @@ void NearestTwoInRegisters(const DescriptorRows& query, const DescriptorRows& tr
     std::copy(tile, tile + tile_rows, out.begin() + q0);
   }
 }
+
 #endif
 
 }  // namespace
@@ -316,8 +434,8 @@ void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, st
   std::fill(nearest_query_of_train.begin(), nearest_query_of_train.end(), -1);
   if (query.rows() == 0 || train.rows() == 0) return;
 #if PLACEREC_X86
-  if (kernel == DistanceKernel::kAvx2 && nearest_query_of_train.empty()) {
-    NearestTwoInRegisters(query, train, out);
+  if (kernel != DistanceKernel::kPortable && nearest_query_of_train.empty()) {
+    NearestTwoInRegisters(query, train, kernel, out);
     return;
   }
 #endif

@@ -15,9 +15,9 @@
 // too, and the float square roots of distinct squared distances below 2^22
 // differ: SIFT rows have norm about 512, so theirs stay below 2^21), ties
 // going to the lower train row as there. The dot products run on
-// 16-bit multiply-adds: AVX2 when the CPU has it (checked once at run time),
-// else a plain loop the compiler vectorises for the baseline target; both
-// give the same distances.
+// 16-bit multiply-adds: AVX-512 VNNI or AVX2 when the CPU has them (checked
+// once at run time), else a plain loop the compiler vectorises for the
+// baseline target; all give the same distances.
 //
 // DescriptorRows is a thread-compatible value; FindNearestTwo is a pure
 // function (thread-safe).
@@ -75,7 +75,11 @@ struct NearestTwo {
 enum class DistanceKernel {
   kPortable,  // plain C++, vectorised by the compiler for the build's target
   kAvx2,      // 16-bit multiply-adds on 256-bit registers
+  kAvx512Vnni,  // 16-bit multiply-accumulates (vpdpwssd) on 512-bit registers
 };
+
+// Every kernel, slowest first (the portable one, which every CPU runs).
+std::span<const DistanceKernel> AllDistanceKernels();
 
 // The fastest kernel this CPU runs (checked once).
 DistanceKernel BestDistanceKernel();

@@ -130,7 +130,7 @@ void TimeKernels(const std::vector<StoredScene>& scenes) {
   std::vector<int> back(static_cast<std::size_t>(b.rows.rows()));
   std::printf("distance kernels, %d x %d descriptors (FindNearestTwo, median of 20; 'mutual': with the\n"
               "nearest query of every train row too):\n", a.rows.rows(), b.rows.rows());
-  for (const DistanceKernel k : {DistanceKernel::kPortable, DistanceKernel::kAvx2}) {
+  for (const DistanceKernel k : AllDistanceKernels()) {
     if (!KernelSupported(k)) continue;
     std::vector<double> one_way, mutual;
     for (int i = 0; i < 20; ++i) {

@@ -110,7 +110,7 @@ TEST(ObjectMatcherDataTest, EveryKernelFindsTheBruteForceNeighbours) {
       }
     }
   }
-  for (const DistanceKernel kernel : {DistanceKernel::kPortable, DistanceKernel::kAvx2}) {
+  for (const DistanceKernel kernel : AllDistanceKernels()) {
     if (!KernelSupported(kernel)) continue;
     SCOPED_TRACE(KernelName(kernel));
     for (const bool with_back : {false, true}) {

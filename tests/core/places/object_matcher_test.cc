@@ -91,7 +91,7 @@ void ExpectSameNeighbours(const std::vector<NearestTwo>& expected, const std::ve
 
 std::vector<DistanceKernel> SupportedKernels() {
   std::vector<DistanceKernel> kernels;
-  for (const DistanceKernel k : {DistanceKernel::kPortable, DistanceKernel::kAvx2}) {
+  for (const DistanceKernel k : AllDistanceKernels()) {
     if (KernelSupported(k)) kernels.push_back(k);
   }
   return kernels;
