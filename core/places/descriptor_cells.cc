@@ -87,24 +87,6 @@ void DescriptorCells::Refine(const std::vector<int>& cell_of_row) {
   centres_.Append(means);
 }
 
-// The probes_ cells whose centres lie nearest, nearest first, into
-// `probed` (probes_ entries): an insertion into a short sorted list, since
-// probes_ is a tenth of the cells.
-void DescriptorCells::ProbedCells(std::span<const std::int32_t> centre_distances, std::span<int> probed) const {
-  int held = 0;
-  for (int c = 0; c < static_cast<int>(centre_distances.size()); ++c) {
-    const std::int32_t d = centre_distances[static_cast<std::size_t>(c)];
-    if (held == probes_ && d >= centre_distances[static_cast<std::size_t>(probed[static_cast<std::size_t>(held - 1)])]) {
-      continue;
-    }
-    int at = held < probes_ ? held++ : held - 1;
-    for (; at > 0 && centre_distances[static_cast<std::size_t>(probed[static_cast<std::size_t>(at - 1)])] > d; --at) {
-      probed[static_cast<std::size_t>(at)] = probed[static_cast<std::size_t>(at - 1)];
-    }
-    probed[static_cast<std::size_t>(at)] = c;
-  }
-}
-
 void DescriptorCells::FindNearestTwo(const DescriptorRows& query, std::span<NearestTwo> out) const {
   if (cell_rows_.empty()) {
     placerec::FindNearestTwo(query, rows_, out, {});
@@ -119,7 +101,7 @@ void DescriptorCells::FindNearestTwo(const DescriptorRows& query, std::span<Near
   std::vector<std::vector<int>> query_row_of(k);
   std::vector<int> probed(static_cast<std::size_t>(probes_));
   for (int r = 0; r < query.rows(); ++r) {
-    ProbedCells(std::span<const std::int32_t>(centre_distances.data() + static_cast<std::size_t>(r) * k, k), probed);
+    SmallestIndices(std::span<const std::int32_t>(centre_distances.data() + static_cast<std::size_t>(r) * k, k), probed);
     for (const int c : probed) query_row_of[static_cast<std::size_t>(c)].push_back(r);
   }
   std::vector<DescriptorRows> probing(k);

@@ -60,7 +60,6 @@ class DescriptorCells {
  private:
   void Assign(std::vector<int>& cell_of_row) const;
   void Refine(const std::vector<int>& cell_of_row);
-  void ProbedCells(std::span<const std::int32_t> centre_distances, std::span<int> probed) const;
 
   const DescriptorRows& rows_;
   DescriptorRows centres_;

@@ -245,8 +245,62 @@ __attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::int16_
   }
   StoreNearest(lanes, out);
 }
+
+// The smallest of the 16 lanes.
+__attribute__((target(PLACEREC_AVX512), always_inline)) inline std::int32_t MinimumOf(__m512i v) {
+  const __m256i eight =
+      _mm256_min_epi32(_mm512_maskz_extracti64x4_epi64(0xFF, v, 0), _mm512_maskz_extracti64x4_epi64(0xFF, v, 1));
+  __m128i four = _mm_min_epi32(_mm256_castsi256_si128(eight), _mm256_extracti128_si256(eight, 1));
+  four = _mm_min_epi32(four, _mm_shuffle_epi32(four, 0x4E));
+  four = _mm_min_epi32(four, _mm_shuffle_epi32(four, 0xB1));
+  return _mm_cvtsi128_si32(four);
+}
+
+// SmallestIndices by rounds: each takes the smallest value left (the
+// lowest lane among equals) and marks it taken. A tenth of the cells is a
+// few rounds over a few vectors, without the insertion's mispredicted
+// branches. Values are copied into `left`, padded to whole vectors.
+__attribute__((target(PLACEREC_AVX512))) void SmallestIndicesAvx512(std::span<const std::int32_t> values,
+                                                                     std::span<int> out,
+                                                                     std::vector<std::int32_t>& left) {
+  constexpr int kLanes = 16;
+  const int vectors = (static_cast<int>(values.size()) + kLanes - 1) / kLanes;
+  left.assign(static_cast<std::size_t>(vectors) * kLanes, NearestTwo::kNone);
+  std::copy(values.begin(), values.end(), left.begin());
+  for (int& index : out) {
+    __m512i smallest = _mm512_set1_epi32(NearestTwo::kNone);
+    for (int v = 0; v < vectors; ++v) {
+      smallest = _mm512_mask_min_epi32(smallest, 0xFFFF, smallest, _mm512_loadu_si512(left.data() + v * kLanes));
+    }
+    const __m512i value = _mm512_set1_epi32(MinimumOf(smallest));
+    int v = 0;
+    __mmask16 equal = 0;
+    for (; v < vectors; ++v) {
+      equal = _mm512_cmpeq_epi32_mask(_mm512_loadu_si512(left.data() + v * kLanes), value);
+      if (equal != 0) break;
+    }
+    index = v * kLanes + __builtin_ctz(equal);
+    left[static_cast<std::size_t>(index)] = NearestTwo::kNone;
+  }
+}
 #undef PLACEREC_AVX512
 #endif
+
+// SmallestIndices on any CPU: an insertion into the short sorted list of
+// the smallest so far.
+void SmallestIndicesPortable(std::span<const std::int32_t> values, std::span<int> out) {
+  const int wanted = static_cast<int>(out.size());
+  int held = 0;
+  for (int c = 0; c < static_cast<int>(values.size()); ++c) {
+    const std::int32_t d = values[static_cast<std::size_t>(c)];
+    if (held == wanted && d >= values[static_cast<std::size_t>(out[static_cast<std::size_t>(held - 1)])]) continue;
+    int at = held < wanted ? held++ : held - 1;
+    for (; at > 0 && values[static_cast<std::size_t>(out[static_cast<std::size_t>(at - 1)])] > d; --at) {
+      out[static_cast<std::size_t>(at)] = out[static_cast<std::size_t>(at - 1)];
+    }
+    out[static_cast<std::size_t>(at)] = c;
+  }
+}
 
 SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
 #if PLACEREC_X86
@@ -440,6 +494,20 @@ void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, st
   }
 #endif
   ScanDistanceRows(query, train, kernel, out, nearest_query_of_train);
+}
+
+void SmallestIndices(std::span<const std::int32_t> values, std::span<int> out, DistanceKernel kernel) {
+  CV_Assert(KernelSupported(kernel));
+  CV_Assert(out.size() <= values.size());
+  if (out.empty()) return;
+#if PLACEREC_X86
+  if (kernel == DistanceKernel::kAvx512Vnni) {
+    thread_local std::vector<std::int32_t> left;  // reused: a decision asks thousands of times
+    SmallestIndicesAvx512(values, out, left);
+    return;
+  }
+#endif
+  SmallestIndicesPortable(values, out);
 }
 
 void SquaredDistanceMatrix(const DescriptorRows& query, const DescriptorRows& train, std::span<std::int32_t> out,

@@ -95,6 +95,13 @@ const char* KernelName(DistanceKernel kernel);
 void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out,
                     std::span<int> nearest_query_of_train, DistanceKernel kernel = BestDistanceKernel());
 
+// The out.size() smallest of `values`, as their indices into out in
+// increasing order of value (equal values: the lower index first); what a
+// cell search probes. out.size() must be at most values.size(), and every
+// value below NearestTwo::kNone. `kernel` as for FindNearestTwo.
+void SmallestIndices(std::span<const std::int32_t> values, std::span<int> out,
+                     DistanceKernel kernel = BestDistanceKernel());
+
 // Every squared distance: out[r * train.rows() + j] for query row r and
 // train row j; out.size() must be query.rows() * train.rows().
 void SquaredDistanceMatrix(const DescriptorRows& query, const DescriptorRows& train, std::span<std::int32_t> out,

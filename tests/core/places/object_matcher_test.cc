@@ -6,6 +6,7 @@
 // synthetic scenes. Real descriptors: object_matcher_data_test.cc.
 #include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -197,6 +198,40 @@ TEST(DescriptorDistanceTest, AppendStacksMatrices) {
   EXPECT_EQ(rows.padded_rows() % DescriptorRows::kRowPadding, 0);
   EXPECT_EQ(rows.row(4)[7], b.at<std::uint8_t>(1, 7));
   EXPECT_EQ(rows.squared_norms()[4], SquaredDistance(b, 1, cv::Mat::zeros(1, kDescriptorLength, CV_8U), 0));
+}
+
+// What a cell search probes: the k smallest by (value, index), sorted.
+std::vector<int> SmallestBySorting(const std::vector<std::int32_t>& values, std::size_t k) {
+  std::vector<int> order(values.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return values[static_cast<std::size_t>(a)] < values[static_cast<std::size_t>(b)];
+  });
+  order.resize(k);
+  return order;
+}
+
+TEST(DescriptorDistanceTest, EveryKernelPicksTheSmallestIndicesLowerIndexFirstOnTies) {
+  std::mt19937 rng(11);
+  // Sizes off the 16-lane vectors, down to one value; few distinct values,
+  // so that ties are everywhere.
+  for (const std::size_t n : {1u, 7u, 16u, 17u, 59u, 64u, 130u}) {
+    for (const std::int32_t distinct : {3, 1000000}) {
+      std::uniform_int_distribution<std::int32_t> value(0, distinct);
+      std::vector<std::int32_t> values(n);
+      for (std::int32_t& v : values) v = value(rng);
+      for (const std::size_t k : {std::size_t{1}, (n + 9) / 10, n}) {
+        const std::vector<int> expected = SmallestBySorting(values, k);
+        for (const DistanceKernel kernel : AllDistanceKernels()) {
+          if (!KernelSupported(kernel)) continue;
+          SCOPED_TRACE(std::string(KernelName(kernel)) + " n " + std::to_string(n) + " k " + std::to_string(k));
+          std::vector<int> actual(k, -1);
+          SmallestIndices(values, actual, kernel);
+          EXPECT_EQ(expected, actual);
+        }
+      }
+    }
+  }
 }
 
 // --------------------------------------------------------- ratio test
