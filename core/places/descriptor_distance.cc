@@ -91,6 +91,20 @@ __attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const 
   return HorizontalSums8(acc);
 }
 
+// Writes a 4 x 2 tile of dot products (lane 2r + c) into the distance
+// rows as squared distances of train rows j and j + 1.
+__attribute__((target("avx2"), always_inline)) inline void StoreSquared(__m256i tile, const std::int32_t* query_norms,
+                                                                         const std::int32_t* train_norms, int j,
+                                                                         int train_rows, std::int32_t* out) {
+  alignas(32) std::int32_t dots[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(dots), tile);
+  for (int r = 0; r < kTile; ++r) {
+    std::int32_t* row_out = out + static_cast<std::ptrdiff_t>(r) * train_rows + j;
+    row_out[0] = query_norms[r] + train_norms[j] - 2 * dots[2 * r];
+    row_out[1] = query_norms[r] + train_norms[j + 1] - 2 * dots[2 * r + 1];
+  }
+}
+
 __attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* query,
                                                            const std::int32_t* query_norms,
                                                            const std::int16_t* train,
@@ -98,13 +112,7 @@ __attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* qu
                                                            std::int32_t* out) {
   for (int j = 0; j < train_rows; j += 2) {
     const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
-    alignas(32) std::int32_t dots[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(dots), Dots4x2Avx2(query, t0, t0 + kDescriptorLength));
-    for (int r = 0; r < kTile; ++r) {
-      std::int32_t* row_out = out + static_cast<std::ptrdiff_t>(r) * train_rows + j;
-      row_out[0] = query_norms[r] + train_norms[j] - 2 * dots[2 * r];
-      row_out[1] = query_norms[r] + train_norms[j + 1] - 2 * dots[2 * r + 1];
-    }
+    StoreSquared(Dots4x2Avx2(query, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
 
@@ -223,13 +231,7 @@ __attribute__((target(PLACEREC_AVX512))) void SquaredDistancesAvx512(const std::
                                                                       int train_rows, std::int32_t* out) {
   for (int j = 0; j < train_rows; j += 2) {
     const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
-    alignas(32) std::int32_t dots[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(dots), Dots4x2Avx512(query, t0, t0 + kDescriptorLength));
-    for (int r = 0; r < kTile; ++r) {
-      std::int32_t* row_out = out + static_cast<std::ptrdiff_t>(r) * train_rows + j;
-      row_out[0] = query_norms[r] + train_norms[j] - 2 * dots[2 * r];
-      row_out[1] = query_norms[r] + train_norms[j + 1] - 2 * dots[2 * r + 1];
-    }
+    StoreSquared(Dots4x2Avx512(query, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
 
