@@ -104,16 +104,11 @@ void DescriptorCells::FindNearestTwo(const DescriptorRows& query, std::span<Near
     SmallestIndices(std::span<const std::int32_t>(centre_distances.data() + static_cast<std::size_t>(r) * k, k), probed);
     for (const int c : probed) query_row_of[static_cast<std::size_t>(c)].push_back(r);
   }
-  std::vector<DescriptorRows> probing(k);
-  for (std::size_t c = 0; c < k; ++c) {
-    probing[c].Reserve(static_cast<int>(query_row_of[c].size()));
-    for (const int r : query_row_of[c]) probing[c].AppendRow(query, r);
-  }
   std::vector<NearestTwo> in_cell;
   for (std::size_t c = 0; c < k; ++c) {
-    if (probing[c].rows() == 0) continue;
-    in_cell.assign(static_cast<std::size_t>(probing[c].rows()), NearestTwo{});
-    placerec::FindNearestTwo(probing[c], cell_rows_[c], in_cell, {});
+    if (query_row_of[c].empty()) continue;
+    in_cell.resize(query_row_of[c].size());
+    FindNearestTwoOfRows(query, query_row_of[c], cell_rows_[c], in_cell);
     for (std::size_t i = 0; i < in_cell.size(); ++i) {
       Merge(out[static_cast<std::size_t>(query_row_of[c][i])], in_cell[i], frame_row_of_[c]);
     }

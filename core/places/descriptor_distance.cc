@@ -60,14 +60,14 @@ __attribute__((target("avx2"))) inline __m256i Load16(const std::int16_t* p) {
 // query row r and train row c. A 4 x 2 register tile, 16 values a step, so
 // every loaded vector feeds two or four multiply-adds. Named accumulators:
 // an array of them, fully unrolled, made GCC spill every product.
-__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::int16_t* query,
+__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::int16_t* const* query,
                                                                           const std::int16_t* t0,
                                                                           const std::int16_t* t1) {
   constexpr int kStep = 16;
-  const std::int16_t* q0 = query;
-  const std::int16_t* q1 = query + kDescriptorLength;
-  const std::int16_t* q2 = query + 2 * kDescriptorLength;
-  const std::int16_t* q3 = query + 3 * kDescriptorLength;
+  const std::int16_t* q0 = query[0];
+  const std::int16_t* q1 = query[1];
+  const std::int16_t* q2 = query[2];
+  const std::int16_t* q3 = query[3];
   __m256i a00 = _mm256_setzero_si256(), a01 = a00, a10 = a00, a11 = a00;
   __m256i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
 #pragma GCC unroll 2
@@ -110,9 +110,11 @@ __attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* qu
                                                            const std::int16_t* train,
                                                            const std::int32_t* train_norms, int train_rows,
                                                            std::int32_t* out) {
+  const std::int16_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
+                                           query + 3 * kDescriptorLength};
   for (int j = 0; j < train_rows; j += 2) {
     const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
-    StoreSquared(Dots4x2Avx2(query, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
+    StoreSquared(Dots4x2Avx2(rows, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
 
@@ -170,7 +172,7 @@ __attribute__((target("avx2"), always_inline)) inline void StoreNearest(const Ne
   }
 }
 
-__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* query, const std::int32_t* query_norms,
+__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* const* query, const std::int32_t* query_norms,
                                                      const std::int16_t* train, const std::int32_t* train_norms,
                                                      int pairs, NearestTwo* out) {
   NearestLanes lanes = StartLanes(query_norms);
@@ -192,14 +194,14 @@ __attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Fold512(_
   return _mm256_add_epi32(_mm512_maskz_extracti64x4_epi64(0xFF, v, 0), _mm512_maskz_extracti64x4_epi64(0xFF, v, 1));
 }
 
-__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Dots4x2Avx512(const std::int16_t* query,
+__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Dots4x2Avx512(const std::int16_t* const* query,
                                                                                     const std::int16_t* t0,
                                                                                     const std::int16_t* t1) {
   constexpr int kStep = 32;
-  const std::int16_t* q0 = query;
-  const std::int16_t* q1 = query + kDescriptorLength;
-  const std::int16_t* q2 = query + 2 * kDescriptorLength;
-  const std::int16_t* q3 = query + 3 * kDescriptorLength;
+  const std::int16_t* q0 = query[0];
+  const std::int16_t* q1 = query[1];
+  const std::int16_t* q2 = query[2];
+  const std::int16_t* q3 = query[3];
   __m512i a00 = _mm512_setzero_si512(), a01 = a00, a10 = a00, a11 = a00;
   __m512i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
 #pragma GCC unroll 4
@@ -229,13 +231,15 @@ __attribute__((target(PLACEREC_AVX512))) void SquaredDistancesAvx512(const std::
                                                                       const std::int16_t* train,
                                                                       const std::int32_t* train_norms,
                                                                       int train_rows, std::int32_t* out) {
+  const std::int16_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
+                                           query + 3 * kDescriptorLength};
   for (int j = 0; j < train_rows; j += 2) {
     const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
-    StoreSquared(Dots4x2Avx512(query, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
+    StoreSquared(Dots4x2Avx512(rows, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
 
-__attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::int16_t* query,
+__attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::int16_t* const* query,
                                                                 const std::int32_t* query_norms,
                                                                 const std::int16_t* train,
                                                                 const std::int32_t* train_norms, int pairs,
@@ -310,6 +314,13 @@ SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
   if (kernel == DistanceKernel::kAvx512Vnni) return SquaredDistancesAvx512;
 #endif
   return SquaredDistancesPortable;
+}
+
+// One row's squared distance to one other, exact.
+std::int32_t SquaredDistance(const std::int16_t* a, std::int32_t a_norm, const std::int16_t* b, std::int32_t b_norm) {
+  std::int32_t dot = 0;
+  for (int k = 0; k < kDescriptorLength; ++k) dot += a[k] * b[k];
+  return a_norm + b_norm - 2 * dot;
 }
 
 // Strictly closer replaces, as OpenCV's batchDistance keeps its k nearest:
@@ -457,26 +468,36 @@ void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, 
 }
 
 #if PLACEREC_X86
-// A vector kernel without the back direction: the neighbours kept in registers.
-void NearestTwoInRegisters(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
-                           std::span<NearestTwo> out) {
+// A vector kernel without the back direction: the neighbours kept in
+// registers. The query rows are the listed ones (out[i] for listed[i]), or
+// every row in order when `listed` is empty; a tile's rows are read where
+// they lie, so listed rows are not copied together first.
+void NearestTwoInRegisters(const DescriptorRows& query, std::span<const int> listed, const DescriptorRows& train,
+                           DistanceKernel kernel, std::span<NearestTwo> out) {
   const auto nearest_two = kernel == DistanceKernel::kAvx512Vnni ? NearestTwoAvx512 : NearestTwoAvx2;
+  const int count = listed.empty() ? query.rows() : static_cast<int>(listed.size());
   const int pairs = train.rows() / 2;
   const int last = train.rows() - 1;  // the odd row out, if any
-  for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
-    NearestTwo tile[kTile];
-    nearest_two(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), pairs, tile);
-    if (train.rows() % 2 == 1) {
-      std::int32_t squared[kTile];
-      SquaredDistancesPortable(query.row(q0), query.squared_norms() + q0, train.row(last),
-                               train.squared_norms() + last, 1, squared);
-      for (int r = 0; r < kTile; ++r) Offer(tile[r], last, squared[r]);
+  for (int i0 = 0; i0 < count; i0 += kTile) {
+    const std::int16_t* rows[kTile];
+    std::int32_t norms[kTile];
+    for (int r = 0; r < kTile; ++r) {
+      const int i = std::min(i0 + r, count - 1);  // a short last tile repeats its last row
+      const int row = listed.empty() ? i : listed[static_cast<std::size_t>(i)];
+      rows[r] = query.row(row);
+      norms[r] = query.squared_norms()[row];
     }
-    const int tile_rows = std::min(kTile, query.rows() - q0);
-    std::copy(tile, tile + tile_rows, out.begin() + q0);
+    NearestTwo tile[kTile];
+    nearest_two(rows, norms, train.row(0), train.squared_norms(), pairs, tile);
+    if (train.rows() % 2 == 1) {
+      for (int r = 0; r < kTile; ++r) {
+        Offer(tile[r], last, SquaredDistance(rows[r], norms[r], train.row(last), train.squared_norms()[last]));
+      }
+    }
+    const int tile_rows = std::min(kTile, count - i0);
+    std::copy(tile, tile + tile_rows, out.begin() + i0);
   }
 }
-
 #endif
 
 }  // namespace
@@ -491,11 +512,29 @@ void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, st
   if (query.rows() == 0 || train.rows() == 0) return;
 #if PLACEREC_X86
   if (kernel != DistanceKernel::kPortable && nearest_query_of_train.empty()) {
-    NearestTwoInRegisters(query, train, kernel, out);
+    NearestTwoInRegisters(query, {}, train, kernel, out);
     return;
   }
 #endif
   ScanDistanceRows(query, train, kernel, out, nearest_query_of_train);
+}
+
+void FindNearestTwoOfRows(const DescriptorRows& query, std::span<const int> listed, const DescriptorRows& train,
+                          std::span<NearestTwo> out, DistanceKernel kernel) {
+  CV_Assert(KernelSupported(kernel));
+  CV_Assert(out.size() == listed.size());
+  std::fill(out.begin(), out.end(), NearestTwo{});
+  if (listed.empty() || train.rows() == 0) return;
+#if PLACEREC_X86
+  if (kernel != DistanceKernel::kPortable) {
+    NearestTwoInRegisters(query, listed, train, kernel, out);
+    return;
+  }
+#endif
+  DescriptorRows gathered;
+  gathered.Reserve(static_cast<int>(listed.size()));
+  for (const int row : listed) gathered.AppendRow(query, row);
+  FindNearestTwo(gathered, train, out, {}, kernel);
 }
 
 void SmallestIndices(std::span<const std::int32_t> values, std::span<int> out, DistanceKernel kernel) {

@@ -95,6 +95,12 @@ const char* KernelName(DistanceKernel kernel);
 void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, std::span<NearestTwo> out,
                     std::span<int> nearest_query_of_train, DistanceKernel kernel = BestDistanceKernel());
 
+// FindNearestTwo (without the back direction) for the listed query rows
+// only, any order, repeats allowed: out[i] for query row listed[i]. The
+// vector kernels read the rows where they lie.
+void FindNearestTwoOfRows(const DescriptorRows& query, std::span<const int> listed, const DescriptorRows& train,
+                          std::span<NearestTwo> out, DistanceKernel kernel = BestDistanceKernel());
+
 // The out.size() smallest of `values`, as their indices into out in
 // increasing order of value (equal values: the lower index first); what a
 // cell search probes. out.size() must be at most values.size(), and every

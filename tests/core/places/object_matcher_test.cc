@@ -200,6 +200,33 @@ TEST(DescriptorDistanceTest, AppendStacksMatrices) {
   EXPECT_EQ(rows.squared_norms()[4], SquaredDistance(b, 1, cv::Mat::zeros(1, kDescriptorLength, CV_8U), 0));
 }
 
+TEST(DescriptorDistanceTest, ListedRowsEqualTheSearchOfTheGatheredRowsOnEveryKernel) {
+  std::mt19937 rng(13);
+  const cv::Mat query = RandomDescriptors(rng, 41);
+  cv::Mat train = RandomDescriptors(rng, 19);  // odd: the kernels' odd row out
+  train.row(2).copyTo(train.row(11));        // a tie
+  const DescriptorRows query_rows = RowsOf(query);
+  const DescriptorRows train_rows = RowsOf(train);
+  // Out of order, repeated, a short last tile, and the query's last row.
+  const std::vector<int> listed = {40, 3, 3, 17, 0, 39, 22, 8, 40};
+  DescriptorRows gathered;
+  cv::Mat gathered_bytes;
+  for (const int row : listed) {
+    gathered.AppendRow(query_rows, row);
+    gathered_bytes.push_back(query.row(row));
+  }
+  for (const DistanceKernel kernel : AllDistanceKernels()) {
+    if (!KernelSupported(kernel)) continue;
+    SCOPED_TRACE(KernelName(kernel));
+    std::vector<NearestTwo> expected(listed.size());
+    FindNearestTwo(gathered, train_rows, expected, {}, kernel);
+    std::vector<NearestTwo> actual(listed.size());
+    FindNearestTwoOfRows(query_rows, listed, train_rows, actual, kernel);
+    ExpectSameNeighbours(expected, actual);
+    ExpectSameNeighbours(BruteForceNearestTwo(gathered_bytes, train), actual);
+  }
+}
+
 // What a cell search probes: the k smallest by (value, index), sorted.
 std::vector<int> SmallestBySorting(const std::vector<std::int32_t>& values, std::size_t k) {
   std::vector<int> order(values.size());
