@@ -80,6 +80,8 @@ void DatabaseFlags::Register(CLI::App& command) {
   command.add_option("--temporal-carry", o.temporal.carry,
                      "temporal support: share of the previous loop's score a supported loop adds")
       ->capture_default_str();
+  command.add_flag("--temporal-continuity,!--no-temporal-continuity", o.temporal.require_continuity,
+                   "temporal support: only from a previous frame that the current frame shares an object with");
   command.add_flag("--rehearsal,!--no-rehearsal", o.rehearsal.enabled,
                    "a frame that overlaps one of its robot's newest scenes closely strengthens that scene instead "
                    "of being stored");

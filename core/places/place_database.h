@@ -87,6 +87,13 @@ struct TemporalOptions {
   // Fewest RANSAC inliers for a loop below the reporting thresholds to be
   // kept as support (castle-P30 with 12: 0.86; with 8: 0.93).
   int min_support_inliers = 8;
+  // A previous loop onto m' supports the current frame's loops only when the
+  // frame's own comparison with m' passes the geometric check: the robot is
+  // still where that loop put it. Temporal consistency assumes a walk; photos
+  // of unrelated places one after another (`placerec eval --shuffle`) had
+  // their false loops lifted by chance neighbours of m' in capture order
+  // (core/README.md "Photos in another order").
+  bool require_continuity = true;
 };
 
 // Step 5's matching of a candidate's stored descriptors with every
@@ -415,7 +422,10 @@ class PlaceDatabase {
   using Outcomes = std::map<SceneId, TraceStage>;
   // The robot's previous frame's loops: what temporal support is read from.
   std::vector<Loop> PreviousLoops(const RobotId& robot) const;
-  std::map<SceneId, double> TemporalSupport(const std::vector<Loop>& previous) const;
+  // Per scene next to a previous loop: the scenes those loops closed on, with their best scores.
+  using SupportSources = std::map<SceneId, std::map<SceneId, double>>;
+  SupportSources TemporalSupport(const std::vector<Loop>& previous) const;
+  double SupportOf(const SupportSources& sources, SceneId m, const std::set<SceneId>& confirmed) const;
   struct Compared {
     std::vector<Loop> loops;       // score >= min_score, best first
     std::vector<Loop> hypotheses;  // passed the geometric check, score < min_score
@@ -426,7 +436,7 @@ class PlaceDatabase {
                              const std::vector<Loop>& previous, bool apply_time_gap, int extra_candidates,
                              DecisionStats& stats, Outcomes* outcomes = nullptr) const;
   std::optional<Loop> CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c, const StoredScene& m,
-                                    double support, TraceStage& refused_at) const;
+                                    TraceStage& refused_at) const;
   TraceStage WhyNotVoted(const StoredScene& c, const Decision& decision, SceneId m) const;
   void FillTrace(const Decision& decision, const Outcomes& outcomes, DecisionTrace& trace) const;
 

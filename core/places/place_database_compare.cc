@@ -42,10 +42,10 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
 // O_c get matched with O_m and there is a big difference between t_c and
 // t_m, then detect a loop". m's stored objects are matched with every
 // descriptor of the current frame (core/frame_matcher.h), so "matched" is
-// counted from m's side: the share of O_m re-found in c.
+// counted from m's side: the share of O_m re-found in c. The loop's score
+// is its own here; CompareCandidates adds the temporal support.
 std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c,
-                                                 const StoredScene& m, double support,
-                                                 TraceStage& refused_at) const {
+                                                 const StoredScene& m, TraceStage& refused_at) const {
   const double nc = static_cast<double>(c.objects.size());
   const double nm = static_cast<double>(m.objects.size());
   refused_at = TraceStage::kCountRatio;
@@ -62,7 +62,7 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
     const int inliers = GeometricInliers(match, c.image_size, options_.geometry);
     if (inliers < std::min(options_.geometry.min_inliers, options_.temporal.min_support_inliers)) return std::nullopt;
     loop.inliers = inliers;
-    loop.score = std::min(1.0, InlierShare(inliers, m) + options_.temporal.carry * support);
+    loop.score = InlierShare(inliers, m);
   }
   return loop;
 }
@@ -73,7 +73,7 @@ bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) 
 
 // The best loop (reported or hypothesis) of each of the robot's last
 // temporal.history frames, its score discounted by carry once per frame
-// between (the previous frame's is discounted once more in CompareScenes).
+// between (the previous frame's is discounted once more in CompareCandidates).
 // One a frame: consecutive frames' best loops lie next to each other, and
 // each adds up to 2 window + 1 scenes to compare.
 std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
@@ -92,10 +92,10 @@ std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
 }
 
 // The scenes of each previous loop's robot at most `window` scenes from the
-// scene it closed on, in capture order, each with the best score of a
-// previous loop it lies next to: the temporal candidates and their support.
-std::map<SceneId, double> PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous) const {
-  std::map<SceneId, double> support;
+// scene m' it closed on, in capture order, each with the previous loops it
+// lies next to: the temporal candidates and their support's sources.
+PlaceDatabase::SupportSources PlaceDatabase::TemporalSupport(const std::vector<Loop>& previous) const {
+  SupportSources sources;
   for (const Loop& p : previous) {
     const auto robot = robots_.find(p.robot.value);
     if (robot == robots_.end()) continue;
@@ -107,11 +107,24 @@ std::map<SceneId, double> PlaceDatabase::TemporalSupport(const std::vector<Loop>
     auto hi = at;
     for (int k = 0; k <= options_.temporal.window && hi != order.end(); ++k) ++hi;
     for (auto it = lo; it != hi; ++it) {
-      double& best = support[it->second];
+      double& best = sources[it->second][p.scene];
       best = std::max(best, p.score);
     }
   }
-  return support;
+  return sources;
+}
+
+// m's support: the best score of a previous loop it lies next to, with
+// require_continuity only of one onto a scene that c's own comparison
+// confirmed (`confirmed`: the scenes c closed a loop or hypothesis on).
+double PlaceDatabase::SupportOf(const SupportSources& sources, SceneId m, const std::set<SceneId>& confirmed) const {
+  const auto it = sources.find(m);
+  if (it == sources.end()) return 0.0;
+  double best = 0.0;
+  for (const auto& [source, score] : it->second) {
+    if (!options_.temporal.require_continuity || confirmed.count(source) != 0) best = std::max(best, score);
+  }
+  return best;
 }
 
 // The decision's best loop or hypothesis, for the temporal support of the
@@ -159,8 +172,8 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   }
   // The scenes next to the previous frame's loops are compared too, votes or
   // not: the range tree may miss a place the previous frame already found.
-  const std::map<SceneId, double> support = TemporalSupport(previous);
-  for (const auto& entry : support) {
+  const SupportSources sources = TemporalSupport(previous);
+  for (const auto& entry : sources) {
     const SceneId scene = entry.first;
     const auto it = scenes_.find(scene);
     if (scene == c.id || it == scenes_.end() || (apply_time_gap && !FarEnoughInTime(c, it->second.scene))) continue;
@@ -172,17 +185,24 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   Compared compared;
   if (ranked.empty()) return compared;  // a new place: no cells to build
   const FrameMatcher matcher_c(frame, options_.frame_matching, options_.frame_cells);  // c's descriptors prepared once for every candidate
+  std::vector<Loop> found;
   for (const auto& [n, scene] : ranked) {
     ++stats.compared;
     TraceStage refused_at = TraceStage::kReported;
-    const StoredScene& m = scenes_.at(scene).scene;
-    const auto supported = support.find(scene);
-    std::optional<Loop> loop =
-        CompareScenes(matcher_c, c, m, supported == support.end() ? 0.0 : supported->second, refused_at);
-    const bool reported = loop && (!options_.geometry.enabled || (loop->score >= options_.geometry.min_score &&
-                                                                   loop->inliers >= options_.geometry.min_inliers));
-    if (outcomes != nullptr) (*outcomes)[scene] = reported ? TraceStage::kReported : refused_at;
-    if (loop) (reported ? compared.loops : compared.hypotheses).push_back(std::move(*loop));
+    std::optional<Loop> loop = CompareScenes(matcher_c, c, scenes_.at(scene).scene, refused_at);
+    if (outcomes != nullptr) (*outcomes)[scene] = refused_at;
+    if (loop) found.push_back(std::move(*loop));
+  }
+  std::set<SceneId> confirmed;
+  for (const Loop& loop : found) confirmed.insert(loop.scene);
+  for (Loop& loop : found) {
+    if (options_.geometry.enabled) {
+      loop.score = std::min(1.0, loop.score + options_.temporal.carry * SupportOf(sources, loop.scene, confirmed));
+    }
+    const bool reported = !options_.geometry.enabled ||
+                          (loop.score >= options_.geometry.min_score && loop.inliers >= options_.geometry.min_inliers);
+    if (outcomes != nullptr && reported) (*outcomes)[loop.scene] = TraceStage::kReported;
+    (reported ? compared.loops : compared.hypotheses).push_back(std::move(loop));
   }
   std::stable_sort(compared.loops.begin(), compared.loops.end(),
                    [](const Loop& a, const Loop& b) { return a.score > b.score; });

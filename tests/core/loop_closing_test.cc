@@ -4,7 +4,8 @@
 // nearly every loop frame found, and fountain-P11 (one arc, no revisit) and
 // tour (three sites in turn) report no false loop, also with every photo
 // sent twice (rehearsal); and the bucket search inside the SIFT-count window
-// finds the scan's loop frames on castle-P30 and tour.
+// finds the scan's loop frames on castle-P30 and tour; temporal support
+// does not flow from one place to another.
 #include <cstdio>
 #include <algorithm>
 #include <map>
@@ -30,7 +31,31 @@ struct SequenceRun {
 };
 
 // Each frame decided `copies` times, 1 s apart, as a robot standing still
-// at each place would send it (the copies are rehearsed: RehearsalOptions).
+// at each place would send it (the copies are rehearsed: RehearsalOptions);
+// the loops reported, named by frame index, and what the database holds.
+void RunFrames(const std::vector<SequenceFrame>& frames, int copies, const PlaceDatabaseOptions& options,
+               std::vector<Detection>& detections, PlaceDatabaseStats& stats) {
+  Pipeline pipeline(PipelineOptions{});
+  PlaceDatabase db(options);
+  std::map<std::int64_t, int> frame_of_scene;
+  for (const SequenceFrame& frame : frames) {
+    Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(frame.path));
+    EXPECT_TRUE(scene.ok()) << frame.path;
+    if (!scene.ok()) continue;
+    for (int copy = 0; copy < copies; ++copy) {
+      Result<Decision> decision = db.Decide(*scene, frame.robot, frame.time + copy);
+      EXPECT_TRUE(decision.ok());
+      if (!decision.ok()) continue;
+      db.Apply(*decision);
+      if (!decision->rehearsal) frame_of_scene[decision->scene.id.value] = frame.index;
+      for (const Loop& loop : decision->loops) {
+        detections.push_back(Detection{frame.index, frame_of_scene.at(loop.scene.value), loop.score});
+      }
+    }
+  }
+  stats = db.stats();
+}
+
 SequenceRun RunSequence(const std::string& name, int copies = 1,
                         const PlaceDatabaseOptions& options = PlaceDatabaseOptions{}) {
   SequenceRun run;
@@ -42,25 +67,7 @@ SequenceRun RunSequence(const std::string& name, int copies = 1,
   if (!frames.ok() || !gt.ok() || !ambiguous.ok()) return run;
   run.frames = *frames;
   run.truth = GroundTruth{*gt, *ambiguous};
-  Pipeline pipeline(PipelineOptions{});
-  PlaceDatabase db(options);
-  std::map<std::int64_t, int> frame_of_scene;
-  for (const SequenceFrame& frame : run.frames) {
-    Result<SceneDescription> scene = pipeline.DescribeEncoded(testing::ReadFileBytes(frame.path));
-    EXPECT_TRUE(scene.ok()) << frame.path;
-    if (!scene.ok()) continue;
-    for (int copy = 0; copy < copies; ++copy) {
-      Result<Decision> decision = db.Decide(*scene, frame.robot, frame.time + copy);
-      EXPECT_TRUE(decision.ok());
-      if (!decision.ok()) continue;
-      db.Apply(*decision);
-      if (!decision->rehearsal) frame_of_scene[decision->scene.id.value] = frame.index;
-      for (const Loop& loop : decision->loops) {
-        run.detections.push_back(Detection{frame.index, frame_of_scene.at(loop.scene.value), loop.score});
-      }
-    }
-  }
-  run.stats = db.stats();
+  RunFrames(run.frames, copies, options, run.detections, run.stats);
   return run;
 }
 
@@ -178,6 +185,46 @@ TEST(LoopClosing, BucketSearchFindsTheScansLoopsOnCastle) {
 TEST(LoopClosing, BucketSearchFindsTheScansLoopsOnTour) {
   PLACEREC_REQUIRE_DATA();
   ExpectTheScansLoops("tour");
+}
+
+// Temporal support (TemporalOptions) flows only along one place. Robot a
+// walks Herz-Jesu 2-3 and then castle 11-12; robot b then sees Herz-Jesu 4,
+// which closes on a's Herz-Jesu 3, and next castle 21, a view of another
+// wall that RANSAC ties to castle 11 by a repeated detail (25 inliers, a
+// score of 0.04 on its own). Castle 11 lies within the window of a's
+// Herz-Jesu 3 in capture order, so without the continuity rule the
+// Herz-Jesu loop's support lifts that false loop to 0.25 and it is
+// reported; with it, castle 21's own comparison with Herz-Jesu 3 fails, so
+// no support flows from that loop.
+bool Reported(const std::vector<Detection>& detections, int query, int matched) {
+  return std::any_of(detections.begin(), detections.end(),
+                     [&](const Detection& d) { return d.query_index == query && d.matched_index == matched; });
+}
+
+TEST(LoopClosing, TemporalSupportDoesNotFlowToAnotherPlace) {
+  PLACEREC_REQUIRE_DATA();
+  const std::string strecha = *testing::DataRoot() + "/strecha-768/";
+  const auto photo = [&](const std::string& set, const std::string& name) {
+    return strecha + set + "/images/" + name + ".jpg";
+  };
+  const std::vector<SequenceFrame> frames = {
+      {0, photo("Herz-Jesus-P25", "0002"), RobotId{"a"}, 0.0},
+      {1, photo("Herz-Jesus-P25", "0003"), RobotId{"a"}, 10.0},
+      {2, photo("castle-P30", "0011"), RobotId{"a"}, 20.0},
+      {3, photo("castle-P30", "0012"), RobotId{"a"}, 30.0},
+      {4, photo("Herz-Jesus-P25", "0004"), RobotId{"b"}, 100.0},
+      {5, photo("castle-P30", "0021"), RobotId{"b"}, 110.0},
+  };
+  PlaceDatabaseOptions without;
+  without.temporal.require_continuity = false;
+  std::vector<Detection> with_rule;
+  std::vector<Detection> without_rule;
+  PlaceDatabaseStats stats;
+  RunFrames(frames, 1, PlaceDatabaseOptions{}, with_rule, stats);
+  RunFrames(frames, 1, without, without_rule, stats);
+  EXPECT_TRUE(Reported(with_rule, 4, 1)) << "Herz-Jesu 4 should close on Herz-Jesu 3";
+  EXPECT_FALSE(Reported(with_rule, 5, 2)) << "castle 21 -> castle 11 is no loop";
+  EXPECT_TRUE(Reported(without_rule, 5, 2)) << "the case this test stands for has gone: pick another";
 }
 
 }  // namespace
