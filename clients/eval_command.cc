@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@ struct EvalArgs {
   DatabaseFlags database;
   std::string fig6;
   std::vector<int> sizes = {10, 20, 40, 60, 80, 100, 120, 140, 160};  // the paper's 60..160 and below
+  std::optional<unsigned> shuffle;  // --shuffle: the seed of another order of the frames
   PipelineFlags pipeline;
 };
 
@@ -193,6 +195,9 @@ int RunEval(EvalArgs& args) {
   }
   Result<EvalInputs> in = LoadEvalInputs(args.sequence, args.gt, args.ignore);
   if (!in.ok()) return Fail(in.status().message());
+  if (args.shuffle) {
+    in->truth = ShuffleFrames(in->frames, in->truth, *args.shuffle);
+  }
   if (args.fig6.empty()) return RunSequence(args, *in);
   const Fig6Request request{args.fig6, args.sizes, args.json, args.sequence};
   return RunFig6(request, *in, args.pipeline.options, args.database.options, SiftDbOptions(args));
@@ -227,6 +232,10 @@ void AddEvalCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->needs(fig6)
       ->capture_default_str();
+  command->add_option("--shuffle", args->shuffle,
+                      "decide the frames in another order drawn from this seed, renumbered in that order (photos of "
+                      "unrelated places one after another, not a walk)")
+      ->excludes(fig6);
   fig6->excludes(detections)->excludes(explain)->excludes(pr_curve);
   args->pipeline.Register(*command);
   args->database.Register(*command);

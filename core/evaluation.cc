@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <utility>
 
@@ -10,7 +11,30 @@ namespace {
 
 std::pair<int, int> Key(int a, int b) { return {std::min(a, b), std::max(a, b)}; }
 
+PairSet Renumbered(const PairSet& pairs, const std::unordered_map<int, int>& new_index) {
+  PairSet renumbered;
+  for (const auto& [a, b] : pairs) renumbered.insert(Key(new_index.at(a), new_index.at(b)));
+  return renumbered;
+}
+
 }  // namespace
+
+std::optional<GroundTruth> ShuffleFrames(std::vector<SequenceFrame>& frames, const std::optional<GroundTruth>& truth,
+                                         unsigned seed) {
+  std::vector<double> times;
+  for (const SequenceFrame& f : frames) times.push_back(f.time);
+  std::sort(times.begin(), times.end());
+  std::mt19937 random(seed);
+  std::shuffle(frames.begin(), frames.end(), random);
+  std::unordered_map<int, int> new_index;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    new_index[frames[i].index] = static_cast<int>(i);
+    frames[i].index = static_cast<int>(i);
+    frames[i].time = times[i];
+  }
+  if (!truth) return std::nullopt;
+  return GroundTruth{Renumbered(truth->loops, new_index), Renumbered(truth->ignored, new_index)};
+}
 
 bool IsLoopPair(const SequenceFrame& m, const SequenceFrame& q, double min_time_gap_s) {
   if (m.index >= q.index) return false;

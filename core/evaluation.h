@@ -14,6 +14,7 @@
 #pragma once
 
 #include <limits>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -35,6 +36,15 @@ struct GroundTruth {
   PairSet loops;    // gt_pairs.txt: the same place
   PairSet ignored;  // ambiguous_pairs.txt: a detection counts neither way
 };
+
+// The frames in another order, drawn from `seed` (the same seed, the same
+// order): photos of unrelated places one after another, as a fleet's
+// photos may come, not a walk (`placerec eval --shuffle`). Each frame is
+// renumbered by its new place in the sequence and takes the capture time
+// that place had, so every robot's times still increase; the returned
+// ground truth is `truth` renumbered with it.
+std::optional<GroundTruth> ShuffleFrames(std::vector<SequenceFrame>& frames, const std::optional<GroundTruth>& truth,
+                                         unsigned seed);
 
 // The data README's definition of a loop, the one place it is written down:
 // frame q may close a loop on m when m comes earlier (a smaller index) and

@@ -2,7 +2,8 @@
 # The loop-closing accuracy table: every shared sequence through
 # `placerec eval` beside both baselines, each one's JSON and precision-recall
 # plot saved in OUT, then one Markdown table on stdout (a row per sequence
-# and detector, scripts/accuracy_table.py).
+# and detector, scripts/accuracy_table.py); tour once more in a shuffled
+# order (`placerec eval --shuffle 1`, the row tour-shuffled).
 #
 #   scripts/accuracy.sh [OUT]    # OUT: default /tmp/placerec-accuracy
 #
@@ -30,25 +31,34 @@ mkdir -p -- "$out"
 
 failed=0
 reports=()
-for sequence in "${sequences[@]}"; do
-  name=$(basename "$sequence")
-  file="$data/$sequence/sequence.txt"
+# run_eval NAME SEQUENCE [FLAG...]: one eval of every detector, saved as OUT/NAME.json.
+run_eval() {
+  local name=$1 sequence=$2
+  shift 2
+  local file="$data/$sequence/sequence.txt"
   if [[ ! -f $file ]]; then
-    echo "accuracy: skipping $sequence: no $file" >&2
-    continue
+    echo "accuracy: skipping $name: no $file" >&2
+    return
   fi
-  echo "accuracy: $sequence" >&2
+  echo "accuracy: $name" >&2
   # Written aside and moved in whole: a failed eval leaves no OUT/<name>.json.
   if "$placerec" eval --sequence "$file" --baseline sift-ransac --baseline sift-db --explain --json \
-       --pr-curve "$out/$name-pr.png" >"$out/$name.json.partial"; then
+       --pr-curve "$out/$name-pr.png" "$@" >"$out/$name.json.partial"; then
     mv -- "$out/$name.json.partial" "$out/$name.json"
     reports+=("$out/$name.json")
   else
-    echo "accuracy: eval failed on $sequence (exit $?)" >&2
+    echo "accuracy: eval failed on $name (exit $?)" >&2
     rm -f -- "$out/$name.json.partial" "$out/$name.json"
     failed=1
   fi
+}
+
+for sequence in "${sequences[@]}"; do
+  run_eval "$(basename "$sequence")" "$sequence"
 done
+# Tour's photos in another order (seed 1): unrelated places one after
+# another, as photos of a fleet may come, not a walk.
+run_eval tour-shuffled strecha-768/tour --shuffle 1
 
 if ((${#reports[@]} > 0)); then
   echo "accuracy: JSON and precision-recall plots in $out" >&2

@@ -1,7 +1,11 @@
 // Loop-detection accuracy on hand-made detections whose figures are worked
-// out in the comments, and on the real castle-P30 ground truth.
+// out in the comments, and on the real castle-P30 ground truth; a shuffled
+// order of a sequence and its ground truth.
 #include "core/evaluation.h"
 
+#include <algorithm>
+#include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <tuple>
@@ -227,6 +231,48 @@ TEST(LoopEvaluator, PairsOfUnknownFramesAreNoLoopsAndAreReported) {
   const Status s = CheckPairsInSequence(PairSet{{0, 1}, {1, 7}}, frames);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_THAT(s.message(), HasSubstr("frame 7 is not in the sequence"));
+}
+
+// A shuffled order keeps every frame once, renumbered 0..n-1 in its new
+// order with the sorted capture times, and names the same photos in every
+// ground-truth pair; one seed gives one order, another seed another.
+TEST_F(EvaluationTest, ShuffledFramesKeepTheirPhotosAndGroundTruth) {
+  std::vector<SequenceFrame> shuffled = frames_;
+  const std::optional<GroundTruth> truth = ShuffleFrames(shuffled, truth_, 7);
+  ASSERT_TRUE(truth.has_value());
+  ASSERT_EQ(shuffled.size(), frames_.size());
+  std::map<std::string, int> new_index;
+  for (std::size_t i = 0; i < shuffled.size(); ++i) {
+    EXPECT_EQ(shuffled[i].index, static_cast<int>(i));
+    if (i > 0) {
+      EXPECT_GE(shuffled[i].time, shuffled[i - 1].time);
+    }
+    new_index[shuffled[i].path] = shuffled[i].index;
+  }
+  ASSERT_EQ(new_index.size(), frames_.size());  // every photo once
+  const auto renumbered = [&](const PairSet& pairs) {
+    PairSet out;
+    for (const auto& [a, b] : pairs) {
+      out.insert(std::minmax(new_index.at(frames_[a].path), new_index.at(frames_[b].path)));
+    }
+    return out;
+  };
+  EXPECT_EQ(truth->loops, renumbered(truth_.loops));
+  EXPECT_EQ(truth->ignored, renumbered(truth_.ignored));
+
+  std::vector<SequenceFrame> again = frames_;
+  ShuffleFrames(again, truth_, 7);
+  std::vector<SequenceFrame> other = frames_;
+  ShuffleFrames(other, truth_, 8);
+  const auto paths = [](const std::vector<SequenceFrame>& frames) {
+    std::vector<std::string> out;
+    for (const SequenceFrame& f : frames) out.push_back(f.path);
+    return out;
+  };
+  EXPECT_EQ(paths(again), paths(shuffled));
+  EXPECT_NE(paths(other), paths(shuffled));
+  EXPECT_NE(paths(shuffled), paths(frames_));
+  EXPECT_FALSE(ShuffleFrames(again, std::nullopt, 7).has_value());
 }
 
 TEST(LoopEvaluatorOnData, CastleGroundTruthHasLoopsAfterTheMinuteGap) {
