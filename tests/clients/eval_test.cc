@@ -1,7 +1,8 @@
 // `placerec eval` as a user runs it, on castle-P30: the recall ledger's
 // stage counts add up to the loop frames, its rows agree with the counts
 // and with the recall reported, and the sift-ransac peer runs beside ours
-// and finds the castle's loops; the precision-recall PNG is written.
+// and finds the castle's loops; the precision-recall PNG is written; a
+// shuffled order is scored against its renumbered ground truth.
 #include <unistd.h>
 
 #include <filesystem>
@@ -69,6 +70,25 @@ TEST(EvalCommand, ExplainWithoutGroundTruthIsRefused) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("need ground truth"), std::string::npos) << r.err;
   std::filesystem::remove_all(dir);
+}
+
+// --shuffle: castle-P30 in another order is still scored against its own
+// ground truth (renumbered with the frames: were it not, the loops found
+// would count false), and a seed that is no number is refused.
+TEST(EvalCommand, AShuffledOrderIsScoredAgainstItsRenumberedGroundTruth) {
+  PLACEREC_REQUIRE_DATA();
+  const std::string sequence = *DataRoot() + "/strecha-768/castle-P30/sequence.txt";
+  const CliResult r = RunCli("placerec", {"eval", "--sequence", sequence, "--shuffle", "2", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Struct report = JsonObject(r.out);
+  const Struct& ours = List(report, "methods").values(0).struct_value();
+  EXPECT_EQ(Number(ours, "frames"), 30);
+  EXPECT_GE(Number(ours, "recall"), 0.8);  // 22 of 23 loop frames on 2026-12-22
+  EXPECT_GT(Number(ours, "true"), 10 * Number(ours, "false"));
+
+  const CliResult bad = RunCli("placerec", {"eval", "--sequence", sequence, "--shuffle", "two"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--shuffle"), std::string::npos) << bad.err;
 }
 
 }  // namespace
