@@ -81,7 +81,8 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "temporal support: share of the previous loop's score a supported loop adds")
       ->capture_default_str();
   command.add_flag("--temporal-continuity,!--no-temporal-continuity", o.temporal.require_continuity,
-                   "temporal support: only from a previous frame that the current frame shares an object with");
+                   "temporal support: only from a previous loop onto a scene that the current frame's own comparison "
+                   "confirms (passes the geometric check)");
   command.add_flag("--rehearsal,!--no-rehearsal", o.rehearsal.enabled,
                    "a frame that overlaps one of its robot's newest scenes closely strengthens that scene instead "
                    "of being stored");
