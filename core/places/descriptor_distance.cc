@@ -23,18 +23,24 @@ using SquaredDistancesFn = void (*)(const std::int16_t* query, const std::int32_
                                     const std::int16_t* train, const std::int32_t* train_norms,
                                     int train_rows, std::int32_t* out);
 
-// The baseline: GCC vectorises the inner dot product into 16-bit
-// multiply-adds (pmaddwd) for any x86-64, and plainly elsewhere.
+// One row's squared distance to one other, exact. GCC vectorises the dot
+// product into 16-bit multiply-adds (pmaddwd) for any x86-64, and plainly
+// elsewhere.
+std::int32_t SquaredDistance(const std::int16_t* a, std::int32_t a_norm, const std::int16_t* b, std::int32_t b_norm) {
+  std::int32_t dot = 0;
+  for (int k = 0; k < kDescriptorLength; ++k) dot += a[k] * b[k];
+  return a_norm + b_norm - 2 * dot;
+}
+
+// The baseline kernel.
 void SquaredDistancesPortable(const std::int16_t* query, const std::int32_t* query_norms,
                               const std::int16_t* train, const std::int32_t* train_norms, int train_rows,
                               std::int32_t* out) {
   for (int j = 0; j < train_rows; ++j) {
     const std::int16_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     for (int r = 0; r < kTile; ++r) {
-      const std::int16_t* q = query + r * kDescriptorLength;
-      std::int32_t dot = 0;
-      for (int k = 0; k < kDescriptorLength; ++k) dot += q[k] * t[k];
-      out[static_cast<std::ptrdiff_t>(r) * train_rows + j] = query_norms[r] + train_norms[j] - 2 * dot;
+      out[static_cast<std::ptrdiff_t>(r) * train_rows + j] =
+          SquaredDistance(query + r * kDescriptorLength, query_norms[r], t, train_norms[j]);
     }
   }
 }
@@ -314,13 +320,6 @@ SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
   if (kernel == DistanceKernel::kAvx512Vnni) return SquaredDistancesAvx512;
 #endif
   return SquaredDistancesPortable;
-}
-
-// One row's squared distance to one other, exact.
-std::int32_t SquaredDistance(const std::int16_t* a, std::int32_t a_norm, const std::int16_t* b, std::int32_t b_norm) {
-  std::int32_t dot = 0;
-  for (int k = 0; k < kDescriptorLength; ++k) dot += a[k] * b[k];
-  return a_norm + b_norm - 2 * dot;
 }
 
 // Strictly closer replaces, as OpenCV's batchDistance keeps its k nearest:
