@@ -87,50 +87,12 @@ std::optional<Sample> DrawSample(std::span<const cv::Point2f> from, std::span<co
   return std::nullopt;
 }
 
-// Hartley's normalisation of the sample's points: centroid to the origin,
-// mean distance sqrt(2). x' = scale * (x - centre).
-struct Normalisation {
-  double cx = 0, cy = 0, scale = 1;
-};
-
-std::optional<Normalisation> NormalisationOf(std::span<const cv::Point2f> p, const Sample& s) {
-  Normalisation n;
-  for (const int i : s) {
-    n.cx += p[i].x;
-    n.cy += p[i].y;
-  }
-  n.cx /= kSampleSize;
-  n.cy /= kSampleSize;
-  double mean_distance = 0;
-  for (const int i : s) mean_distance += std::hypot(p[i].x - n.cx, p[i].y - n.cy);
-  mean_distance /= kSampleSize;
-  if (mean_distance < DBL_EPSILON) return std::nullopt;
-  n.scale = std::sqrt(2.0) / mean_distance;
-  return n;
-}
-
-// Solves the 8x9 augmented system in place (partial pivoting); false when
-// it is singular.
-bool SolveInPlace(std::array<std::array<double, 9>, 8>& a, std::array<double, 8>& x) {
-  constexpr double kSingular = 1e-10;
-  for (int col = 0; col < 8; ++col) {
-    int pivot = col;
-    for (int row = col + 1; row < 8; ++row) {
-      if (std::fabs(a[row][col]) > std::fabs(a[pivot][col])) pivot = row;
-    }
-    if (std::fabs(a[pivot][col]) < kSingular) return false;
-    std::swap(a[col], a[pivot]);
-    for (int row = col + 1; row < 8; ++row) {
-      const double f = a[row][col] / a[col][col];
-      for (int k = col; k < 9; ++k) a[row][k] -= f * a[col][k];
-    }
-  }
-  for (int row = 7; row >= 0; --row) {
-    double sum = a[row][8];
-    for (int k = row + 1; k < 8; ++k) sum -= a[row][k] * x[k];
-    x[row] = sum / a[row][row];
-  }
-  return true;
+// The adjugate of a 3x3 matrix: its inverse up to the factor det, which a
+// homography, defined up to scale, does not need.
+Matrix3 Adjugate(const Matrix3& m) {
+  return {m[4] * m[8] - m[5] * m[7], m[2] * m[7] - m[1] * m[8], m[1] * m[5] - m[2] * m[4],
+          m[5] * m[6] - m[3] * m[8], m[0] * m[8] - m[2] * m[6], m[2] * m[3] - m[0] * m[5],
+          m[3] * m[7] - m[4] * m[6], m[1] * m[6] - m[0] * m[7], m[0] * m[4] - m[1] * m[3]};
 }
 
 Matrix3 Multiply(const Matrix3& l, const Matrix3& r) {
@@ -143,26 +105,44 @@ Matrix3 Multiply(const Matrix3& l, const Matrix3& r) {
   return p;
 }
 
-// The homography through the sample's four correspondences (h33 = 1 in
-// normalised coordinates), scaled to h33 = 1 in image coordinates.
+// The homography taking the projective basis e1, e2, e3, (1, 1, 1) to the
+// sample's four points (Hartley and Zisserman, Multiple View Geometry, 2nd
+// ed., section 2.3): the columns p0, p1, p2 scaled by the weights w that
+// solve [p0 p1 p2] w = p3, w up to a common factor (the adjugate for the
+// inverse). Coordinates relative to the sample's first point, for
+// conditioning; `origin` receives that point.
+Matrix3 BasisToSample(std::span<const cv::Point2f> p, const Sample& s, cv::Point2d& origin) {
+  origin = cv::Point2d(p[s[0]].x, p[s[0]].y);
+  std::array<cv::Point2d, kSampleSize> q;
+  for (int i = 0; i < kSampleSize; ++i) q[i] = cv::Point2d(p[s[i]].x, p[s[i]].y) - origin;
+  const Matrix3 columns{q[0].x, q[1].x, q[2].x, q[0].y, q[1].y, q[2].y, 1, 1, 1};
+  const Matrix3 adjugate = Adjugate(columns);
+  std::array<double, 3> w{};
+  for (int i = 0; i < 3; ++i) w[i] = adjugate[3 * i] * q[3].x + adjugate[3 * i + 1] * q[3].y + adjugate[3 * i + 2];
+  Matrix3 basis = columns;
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col) basis[3 * row + col] *= w[col];
+  }
+  return basis;
+}
+
+// The homography through the sample's four correspondences, to = H from:
+// the basis map of `to` after the inverse of the basis map of `from`, each
+// in coordinates relative to its sample's first point, then moved back to
+// image coordinates and scaled to h33 = 1. A sample passing DrawSample's
+// checks has no three collinear points, so both basis maps are regular.
 std::optional<Matrix3> SampleHomography(std::span<const cv::Point2f> from, std::span<const cv::Point2f> to,
                                         const Sample& s) {
-  const std::optional<Normalisation> nf = NormalisationOf(from, s), nt = NormalisationOf(to, s);
-  if (!nf || !nt) return std::nullopt;
-  std::array<std::array<double, 9>, 8> a{};
-  for (int i = 0; i < kSampleSize; ++i) {
-    const double x = nf->scale * (from[s[i]].x - nf->cx), y = nf->scale * (from[s[i]].y - nf->cy);
-    const double u = nt->scale * (to[s[i]].x - nt->cx), v = nt->scale * (to[s[i]].y - nt->cy);
-    a[2 * i] = {x, y, 1, 0, 0, 0, -x * u, -y * u, u};
-    a[2 * i + 1] = {0, 0, 0, x, y, 1, -x * v, -y * v, v};
-  }
-  std::array<double, 8> h{};
-  if (!SolveInPlace(a, h)) return std::nullopt;
-  const Matrix3 normalised{h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0};
-  const Matrix3 from_normaliser{nf->scale, 0, -nf->scale * nf->cx, 0, nf->scale, -nf->scale * nf->cy, 0, 0, 1};
-  const Matrix3 to_denormaliser{1 / nt->scale, 0, nt->cx, 0, 1 / nt->scale, nt->cy, 0, 0, 1};
-  Matrix3 m = Multiply(to_denormaliser, Multiply(normalised, from_normaliser));
-  if (std::fabs(m[8]) < DBL_EPSILON) return std::nullopt;
+  cv::Point2d from_origin, to_origin;
+  const Matrix3 to_basis = BasisToSample(to, s, to_origin);
+  const Matrix3 from_basis = BasisToSample(from, s, from_origin);
+  const Matrix3 shift_from{1, 0, -from_origin.x, 0, 1, -from_origin.y, 0, 0, 1};
+  const Matrix3 unshift_to{1, 0, to_origin.x, 0, 1, to_origin.y, 0, 0, 1};
+  Matrix3 m = Multiply(unshift_to, Multiply(Multiply(to_basis, Adjugate(from_basis)), shift_from));
+  const double largest = std::fabs(*std::max_element(m.begin(), m.end(), [](double a, double b) {
+    return std::fabs(a) < std::fabs(b);
+  }));
+  if (!(largest > 0) || std::fabs(m[8]) < DBL_EPSILON * largest) return std::nullopt;
   for (double& e : m) e /= m[8];
   return m;
 }

@@ -14,9 +14,10 @@
 // leaves out is what the check does not use: the place database reads only
 // the inlier count, so there is no refinement of the best model
 // (findHomography's Levenberg-Marquardt on the inliers) and no mask; a
-// sample's model is an 8x8 linear solve in normalised coordinates instead
-// of OpenCV's 9x9 eigen decomposition, and counting stops once a model can
-// no longer beat the best. Debian's OpenCV 4.6 USAC estimators are no
+// sample's model is the closed form through four points (the map of the
+// projective basis to each side's four, one after the other's inverse)
+// instead of OpenCV's 9x9 eigen decomposition, and counting stops once a
+// model can no longer beat the best. Debian's OpenCV 4.6 USAC estimators are no
 // alternative: USAC_PROSAC crashed the server under load (core/README.md).
 //
 // Deterministic: the samples come from a generator seeded by `seed`, so the
