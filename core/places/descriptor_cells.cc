@@ -69,7 +69,7 @@ void DescriptorCells::Refine(const std::vector<int>& cell_of_row) {
   std::vector<int> counts(static_cast<std::size_t>(k), 0);
   for (int r = 0; r < rows_.rows(); ++r) {
     const auto c = static_cast<std::size_t>(cell_of_row[static_cast<std::size_t>(r)]);
-    const std::int16_t* values = rows_.row(r);
+    const std::uint8_t* values = rows_.row(r);
     for (int d = 0; d < kDescriptorLength; ++d) sums[c * kDescriptorLength + static_cast<std::size_t>(d)] += values[d];
     ++counts[c];
   }
@@ -77,7 +77,7 @@ void DescriptorCells::Refine(const std::vector<int>& cell_of_row) {
   for (int c = 0; c < k; ++c) {
     const auto cell = static_cast<std::size_t>(c);
     std::uint8_t* mean = means.ptr<std::uint8_t>(c);
-    const std::int16_t* old = centres_.row(c);
+    const std::uint8_t* old = centres_.row(c);
     for (int d = 0; d < kDescriptorLength; ++d) {
       const long sum = sums[cell * kDescriptorLength + static_cast<std::size_t>(d)];
       mean[d] = static_cast<std::uint8_t>(counts[cell] == 0 ? old[d] : (sum + counts[cell] / 2) / counts[cell]);

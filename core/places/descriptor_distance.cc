@@ -17,27 +17,28 @@ constexpr int kTile = DescriptorRows::kRowPadding;  // query rows per kernel cal
 int PaddedRows(int rows) { return (rows + kTile - 1) / kTile * kTile; }
 
 // Squared distances of kTile query rows (consecutive, padded) to every
-// padded train row: out[r * train_rows + j]. 16-bit products summed in
-// 32 bits are exact (at most 128 * 255^2).
-using SquaredDistancesFn = void (*)(const std::int16_t* query, const std::int32_t* query_norms,
-                                    const std::int16_t* train, const std::int32_t* train_norms,
+// padded train row: out[r * train_rows + j]. Products summed in 32 bits
+// are exact (at most 128 * 255^2). query_norms are the rows' squared norms,
+// or their shifted norms for the VNNI kernel (QueryNorms).
+using SquaredDistancesFn = void (*)(const std::uint8_t* query, const std::int32_t* query_norms,
+                                    const std::uint8_t* train, const std::int32_t* train_norms,
                                     int train_rows, std::int32_t* out);
 
-// One row's squared distance to one other, exact. GCC vectorises the dot
-// product into 16-bit multiply-adds (pmaddwd) for any x86-64, and plainly
-// elsewhere.
-std::int32_t SquaredDistance(const std::int16_t* a, std::int32_t a_norm, const std::int16_t* b, std::int32_t b_norm) {
+// One row's squared distance to one other, exact, from their squared
+// norms. GCC vectorises the dot product into 16-bit multiply-adds (pmaddwd)
+// for any x86-64, and plainly elsewhere.
+std::int32_t SquaredDistance(const std::uint8_t* a, std::int32_t a_norm, const std::uint8_t* b, std::int32_t b_norm) {
   std::int32_t dot = 0;
   for (int k = 0; k < kDescriptorLength; ++k) dot += a[k] * b[k];
   return a_norm + b_norm - 2 * dot;
 }
 
 // The baseline kernel.
-void SquaredDistancesPortable(const std::int16_t* query, const std::int32_t* query_norms,
-                              const std::int16_t* train, const std::int32_t* train_norms, int train_rows,
+void SquaredDistancesPortable(const std::uint8_t* query, const std::int32_t* query_norms,
+                              const std::uint8_t* train, const std::int32_t* train_norms, int train_rows,
                               std::int32_t* out) {
   for (int j = 0; j < train_rows; ++j) {
-    const std::int16_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    const std::uint8_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     for (int r = 0; r < kTile; ++r) {
       out[static_cast<std::ptrdiff_t>(r) * train_rows + j] =
           SquaredDistance(query + r * kDescriptorLength, query_norms[r], t, train_norms[j]);
@@ -58,22 +59,23 @@ __attribute__((target("avx2"), always_inline)) inline __m256i HorizontalSums8(co
                           _mm256_permute2x128_si256(s0123, s4567, 0x31));
 }
 
-__attribute__((target("avx2"))) inline __m256i Load16(const std::int16_t* p) {
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+// 16 bytes widened to 16-bit lanes.
+__attribute__((target("avx2"))) inline __m256i Load16(const std::uint8_t* p) {
+  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
 }
 
 // The dot products of four query rows with two train rows, lane 2r + c for
 // query row r and train row c. A 4 x 2 register tile, 16 values a step, so
 // every loaded vector feeds two or four multiply-adds. Named accumulators:
 // an array of them, fully unrolled, made GCC spill every product.
-__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::int16_t* const* query,
-                                                                          const std::int16_t* t0,
-                                                                          const std::int16_t* t1) {
+__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::uint8_t* const* query,
+                                                                          const std::uint8_t* t0,
+                                                                          const std::uint8_t* t1) {
   constexpr int kStep = 16;
-  const std::int16_t* q0 = query[0];
-  const std::int16_t* q1 = query[1];
-  const std::int16_t* q2 = query[2];
-  const std::int16_t* q3 = query[3];
+  const std::uint8_t* q0 = query[0];
+  const std::uint8_t* q1 = query[1];
+  const std::uint8_t* q2 = query[2];
+  const std::uint8_t* q3 = query[3];
   __m256i a00 = _mm256_setzero_si256(), a01 = a00, a10 = a00, a11 = a00;
   __m256i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
 #pragma GCC unroll 2
@@ -111,15 +113,15 @@ __attribute__((target("avx2"), always_inline)) inline void StoreSquared(__m256i 
   }
 }
 
-__attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* query,
+__attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::uint8_t* query,
                                                            const std::int32_t* query_norms,
-                                                           const std::int16_t* train,
+                                                           const std::uint8_t* train,
                                                            const std::int32_t* train_norms, int train_rows,
                                                            std::int32_t* out) {
-  const std::int16_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
+  const std::uint8_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
                                            query + 3 * kDescriptorLength};
   for (int j = 0; j < train_rows; j += 2) {
-    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     StoreSquared(Dots4x2Avx2(rows, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
@@ -178,20 +180,23 @@ __attribute__((target("avx2"), always_inline)) inline void StoreNearest(const Ne
   }
 }
 
-__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* const* query, const std::int32_t* query_norms,
-                                                     const std::int16_t* train, const std::int32_t* train_norms,
+__attribute__((target("avx2"))) void NearestTwoAvx2(const std::uint8_t* const* query, const std::int32_t* query_norms,
+                                                     const std::uint8_t* train, const std::int32_t* train_norms,
                                                      int pairs, NearestTwo* out) {
   NearestLanes lanes = StartLanes(query_norms);
   for (int p = 0; p < pairs; ++p) {
-    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
     OfferPair(lanes, Dots4x2Avx2(query, t0, t0 + kDescriptorLength), train_norms + 2 * p);
   }
   StoreNearest(lanes, out);
 }
 
-// The AVX-512 VNNI kernels: the AVX2 kernels' 4 x 2 tile, 32 values a step,
-// each product and its sum one instruction (vpdpwssd: 16-bit pairs
-// multiplied and added into 32 bits), the same exact integers.
+// The AVX-512 VNNI kernels: the AVX2 kernels' 4 x 2 tile, 64 values a step,
+// each product and its sum one instruction (vpdpbusd: four unsigned query
+// bytes times four signed train bytes added into 32 bits). Train bytes are
+// shifted to signed by t - 128 (an exclusive or with 0x80), so the sums
+// are q.t - 128 sum(q), which the shifted query norms take back: the same
+// exact integers as the other kernels.
 #define PLACEREC_AVX512 "avx2,avx512f,avx512bw,avx512vnni"
 
 // The 16 lanes folded to 8. (GCC 12's _mm512_castsi512_si256 and unmasked
@@ -200,59 +205,60 @@ __attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Fold512(_
   return _mm256_add_epi32(_mm512_maskz_extracti64x4_epi64(0xFF, v, 0), _mm512_maskz_extracti64x4_epi64(0xFF, v, 1));
 }
 
-__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Dots4x2Avx512(const std::int16_t* const* query,
-                                                                                    const std::int16_t* t0,
-                                                                                    const std::int16_t* t1) {
-  constexpr int kStep = 32;
-  const std::int16_t* q0 = query[0];
-  const std::int16_t* q1 = query[1];
-  const std::int16_t* q2 = query[2];
-  const std::int16_t* q3 = query[3];
+__attribute__((target(PLACEREC_AVX512), always_inline)) inline __m256i Dots4x2Avx512(const std::uint8_t* const* query,
+                                                                                    const std::uint8_t* t0,
+                                                                                    const std::uint8_t* t1) {
+  constexpr int kStep = 64;
+  const std::uint8_t* q0 = query[0];
+  const std::uint8_t* q1 = query[1];
+  const std::uint8_t* q2 = query[2];
+  const std::uint8_t* q3 = query[3];
+  const __m512i to_signed = _mm512_set1_epi8(static_cast<char>(0x80));
   __m512i a00 = _mm512_setzero_si512(), a01 = a00, a10 = a00, a11 = a00;
   __m512i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
-#pragma GCC unroll 4
+#pragma GCC unroll 2
   for (int k = 0; k < kDescriptorLength; k += kStep) {
-    const __m512i b0 = _mm512_loadu_si512(t0 + k);
-    const __m512i b1 = _mm512_loadu_si512(t1 + k);
+    const __m512i b0 = _mm512_xor_si512(_mm512_loadu_si512(t0 + k), to_signed);
+    const __m512i b1 = _mm512_xor_si512(_mm512_loadu_si512(t1 + k), to_signed);
     __m512i a = _mm512_loadu_si512(q0 + k);
-    a00 = _mm512_dpwssd_epi32(a00, a, b0);
-    a01 = _mm512_dpwssd_epi32(a01, a, b1);
+    a00 = _mm512_dpbusd_epi32(a00, a, b0);
+    a01 = _mm512_dpbusd_epi32(a01, a, b1);
     a = _mm512_loadu_si512(q1 + k);
-    a10 = _mm512_dpwssd_epi32(a10, a, b0);
-    a11 = _mm512_dpwssd_epi32(a11, a, b1);
+    a10 = _mm512_dpbusd_epi32(a10, a, b0);
+    a11 = _mm512_dpbusd_epi32(a11, a, b1);
     a = _mm512_loadu_si512(q2 + k);
-    a20 = _mm512_dpwssd_epi32(a20, a, b0);
-    a21 = _mm512_dpwssd_epi32(a21, a, b1);
+    a20 = _mm512_dpbusd_epi32(a20, a, b0);
+    a21 = _mm512_dpbusd_epi32(a21, a, b1);
     a = _mm512_loadu_si512(q3 + k);
-    a30 = _mm512_dpwssd_epi32(a30, a, b0);
-    a31 = _mm512_dpwssd_epi32(a31, a, b1);
+    a30 = _mm512_dpbusd_epi32(a30, a, b0);
+    a31 = _mm512_dpbusd_epi32(a31, a, b1);
   }
   const __m256i acc[8] = {Fold512(a00), Fold512(a01), Fold512(a10), Fold512(a11),
                           Fold512(a20), Fold512(a21), Fold512(a30), Fold512(a31)};
   return HorizontalSums8(acc);
 }
 
-__attribute__((target(PLACEREC_AVX512))) void SquaredDistancesAvx512(const std::int16_t* query,
+__attribute__((target(PLACEREC_AVX512))) void SquaredDistancesAvx512(const std::uint8_t* query,
                                                                       const std::int32_t* query_norms,
-                                                                      const std::int16_t* train,
+                                                                      const std::uint8_t* train,
                                                                       const std::int32_t* train_norms,
                                                                       int train_rows, std::int32_t* out) {
-  const std::int16_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
+  const std::uint8_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
                                            query + 3 * kDescriptorLength};
   for (int j = 0; j < train_rows; j += 2) {
-    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     StoreSquared(Dots4x2Avx512(rows, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
 
-__attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::int16_t* const* query,
+__attribute__((target(PLACEREC_AVX512))) void NearestTwoAvx512(const std::uint8_t* const* query,
                                                                 const std::int32_t* query_norms,
-                                                                const std::int16_t* train,
+                                                                const std::uint8_t* train,
                                                                 const std::int32_t* train_norms, int pairs,
                                                                 NearestTwo* out) {
   NearestLanes lanes = StartLanes(query_norms);
   for (int p = 0; p < pairs; ++p) {
-    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
     OfferPair(lanes, Dots4x2Avx512(query, t0, t0 + kDescriptorLength), train_norms + 2 * p);
   }
   StoreNearest(lanes, out);
@@ -322,6 +328,11 @@ SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
   return SquaredDistancesPortable;
 }
 
+// The query norms a kernel adds to its products.
+const std::int32_t* QueryNorms(const DescriptorRows& query, DistanceKernel kernel) {
+  return kernel == DistanceKernel::kAvx512Vnni ? query.shifted_norms() : query.squared_norms();
+}
+
 // Strictly closer replaces, as OpenCV's batchDistance keeps its k nearest:
 // among equal distances the lower train row stays first.
 void Offer(NearestTwo& n, int train_row, std::int32_t squared) {
@@ -343,15 +354,18 @@ void DescriptorRows::Append(const cv::Mat& descriptors) {
   const int padded = PaddedRows(rows);
   values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
   squared_norms_.resize(static_cast<std::size_t>(padded), 0);
+  shifted_norms_.resize(static_cast<std::size_t>(padded), 0);
   for (int r = 0; r < descriptors.rows; ++r) {
     const std::uint8_t* src = descriptors.ptr<std::uint8_t>(r);
-    std::int16_t* dst = values_.data() + static_cast<std::size_t>(rows_ + r) * kDescriptorLength;
-    std::int32_t norm = 0;
+    std::uint8_t* dst = values_.data() + static_cast<std::size_t>(rows_ + r) * kDescriptorLength;
+    std::int32_t norm = 0, sum = 0;
     for (int k = 0; k < kDescriptorLength; ++k) {
       dst[k] = src[k];
       norm += src[k] * src[k];
+      sum += src[k];
     }
     squared_norms_[static_cast<std::size_t>(rows_ + r)] = norm;
+    shifted_norms_[static_cast<std::size_t>(rows_ + r)] = norm - 256 * sum;
   }
   rows_ = rows;
 }
@@ -366,8 +380,10 @@ void DescriptorRows::AppendRow(const DescriptorRows& other, int row) {
   const int padded = PaddedRows(rows_ + 1);
   values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
   squared_norms_.resize(static_cast<std::size_t>(padded), 0);
+  shifted_norms_.resize(static_cast<std::size_t>(padded), 0);
   std::copy_n(other.row(row), kDescriptorLength, values_.data() + static_cast<std::size_t>(rows_) * kDescriptorLength);
   squared_norms_[static_cast<std::size_t>(rows_)] = other.squared_norms()[row];
+  shifted_norms_[static_cast<std::size_t>(rows_)] = other.shifted_norms()[row];
   ++rows_;
 }
 
@@ -375,6 +391,7 @@ void DescriptorRows::Reserve(int rows) {
   const int padded = PaddedRows(rows);
   values_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
   squared_norms_.reserve(static_cast<std::size_t>(padded));
+  shifted_norms_.reserve(static_cast<std::size_t>(padded));
 }
 
 bool KernelSupported(DistanceKernel kernel) {
@@ -437,8 +454,8 @@ void ForEachDistanceTile(const DescriptorRows& query, const DescriptorRows& trai
   std::vector<std::int32_t> tile(static_cast<std::size_t>(kTile) * static_cast<std::size_t>(train_padded));
   const SquaredDistancesFn squared_distances = KernelFunction(kernel);
   for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
-    squared_distances(query.row(q0), query.squared_norms() + q0, train.row(0), train.squared_norms(), train_padded,
-                      tile.data());
+    squared_distances(query.row(q0), QueryNorms(query, kernel) + q0, train.row(0), train.squared_norms(),
+                      train_padded, tile.data());
     visit(q0, std::min(kTile, query.rows() - q0), tile.data());
   }
 }
@@ -477,20 +494,23 @@ void NearestTwoInRegisters(const DescriptorRows& query, std::span<const int> lis
   const int count = listed.empty() ? query.rows() : static_cast<int>(listed.size());
   const int pairs = train.rows() / 2;
   const int last = train.rows() - 1;  // the odd row out, if any
+  const std::int32_t* kernel_norms = QueryNorms(query, kernel);
   for (int i0 = 0; i0 < count; i0 += kTile) {
-    const std::int16_t* rows[kTile];
+    const std::uint8_t* rows[kTile];
+    int row_of[kTile];
     std::int32_t norms[kTile];
     for (int r = 0; r < kTile; ++r) {
       const int i = std::min(i0 + r, count - 1);  // a short last tile repeats its last row
-      const int row = listed.empty() ? i : listed[static_cast<std::size_t>(i)];
-      rows[r] = query.row(row);
-      norms[r] = query.squared_norms()[row];
+      row_of[r] = listed.empty() ? i : listed[static_cast<std::size_t>(i)];
+      rows[r] = query.row(row_of[r]);
+      norms[r] = kernel_norms[row_of[r]];
     }
     NearestTwo tile[kTile];
     nearest_two(rows, norms, train.row(0), train.squared_norms(), pairs, tile);
     if (train.rows() % 2 == 1) {
       for (int r = 0; r < kTile; ++r) {
-        Offer(tile[r], last, SquaredDistance(rows[r], norms[r], train.row(last), train.squared_norms()[last]));
+        Offer(tile[r], last,
+              SquaredDistance(rows[r], query.squared_norms()[row_of[r]], train.row(last), train.squared_norms()[last]));
       }
     }
     const int tile_rows = std::min(kTile, count - i0);

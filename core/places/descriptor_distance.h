@@ -14,10 +14,11 @@
 // same descriptors as floats (its float sums of these integers are exact
 // too, and the float square roots of distinct squared distances below 2^22
 // differ: SIFT rows have norm about 512, so theirs stay below 2^21), ties
-// going to the lower train row as there. The dot products run on
-// 16-bit multiply-adds: AVX-512 VNNI or AVX2 when the CPU has them (checked
-// once at run time), else a plain loop the compiler vectorises for the
-// baseline target; all give the same distances.
+// going to the lower train row as there. The dot products run on byte
+// multiply-adds with AVX-512 VNNI (vpdpbusd) or on 16-bit ones with AVX2
+// when the CPU has them (checked once at run time), else on a plain loop
+// the compiler vectorises for the baseline target; all give the same
+// distances.
 //
 // DescriptorRows is a thread-compatible value; FindNearestTwo is a pure
 // function (thread-safe).
@@ -34,8 +35,9 @@ namespace placerec {
 
 inline constexpr int kDescriptorLength = 128;
 
-// Descriptor rows widened to 16 bits once, with their squared norms, so that
-// one set can be matched against many others without converting it again.
+// Descriptor rows copied once into padded rows of bytes, with their squared
+// norms, so that one set can be matched against many others without
+// converting it again.
 class DescriptorRows {
  public:
   // Appends the rows of a CV_8U matrix with kDescriptorLength columns.
@@ -46,8 +48,12 @@ class DescriptorRows {
   void Reserve(int rows);
 
   int rows() const { return rows_; }
-  const std::int16_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
+  const std::uint8_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
   const std::int32_t* squared_norms() const { return squared_norms_.data(); }
+  // Each row's squared norm less 256 times the sum of its values: what the
+  // VNNI kernel adds to its products with train values shifted by -128
+  // (q.t = q.(t - 128) + 128 sum(q)) to get the exact squared distance.
+  const std::int32_t* shifted_norms() const { return shifted_norms_.data(); }
   // Rows held including the zero padding up to a multiple of kRowPadding,
   // which lets the kernels run whole tiles.
   int padded_rows() const { return static_cast<int>(squared_norms_.size()); }
@@ -55,12 +61,13 @@ class DescriptorRows {
   static constexpr int kRowPadding = 4;
 
  private:
-  std::vector<std::int16_t> values_;       // padded_rows() x kDescriptorLength
+  std::vector<std::uint8_t> values_;         // padded_rows() x kDescriptorLength
   std::vector<std::int32_t> squared_norms_;  // padded_rows()
+  std::vector<std::int32_t> shifted_norms_;  // padded_rows()
   int rows_ = 0;
 };
 
-// The rows of a CV_8U matrix with kDescriptorLength columns, widened.
+// The rows of a CV_8U matrix with kDescriptorLength columns.
 DescriptorRows RowsOf(const cv::Mat& descriptors);
 
 // A query row's two nearest train rows as squared distances.
@@ -75,7 +82,7 @@ struct NearestTwo {
 enum class DistanceKernel {
   kPortable,  // plain C++, vectorised by the compiler for the build's target
   kAvx2,      // 16-bit multiply-adds on 256-bit registers
-  kAvx512Vnni,  // 16-bit multiply-accumulates (vpdpwssd) on 512-bit registers
+  kAvx512Vnni,  // byte multiply-accumulates (vpdpbusd) on 512-bit registers
 };
 
 // Every kernel, slowest first (the portable one, which every CPU runs).

@@ -100,7 +100,7 @@ struct StackedDescriptors {
 // the other's (so the ratio test runs against the whole other scene), then
 // the correspondences are counted per object pair and the pairs chosen one
 // to one, most correspondences first (Section III.C step 5 compares O_c with
-// O_m this way). The query scene's descriptors are stacked and widened once,
+// O_m this way). The query scene's descriptors are stacked and copied once,
 // for all the scenes it is matched with; the objects must outlive the matcher.
 class SceneMatcher {
  public:
