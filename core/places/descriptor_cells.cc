@@ -69,18 +69,18 @@ void DescriptorCells::Refine(const std::vector<int>& cell_of_row) {
   std::vector<int> counts(static_cast<std::size_t>(k), 0);
   for (int r = 0; r < rows_.rows(); ++r) {
     const auto c = static_cast<std::size_t>(cell_of_row[static_cast<std::size_t>(r)]);
-    const std::uint8_t* values = rows_.row(r);
-    for (int d = 0; d < kDescriptorLength; ++d) sums[c * kDescriptorLength + static_cast<std::size_t>(d)] += values[d];
+    for (int d = 0; d < kDescriptorLength; ++d) {
+      sums[c * kDescriptorLength + static_cast<std::size_t>(d)] += rows_.value(r, d);
+    }
     ++counts[c];
   }
   cv::Mat means(k, kDescriptorLength, CV_8U);
   for (int c = 0; c < k; ++c) {
     const auto cell = static_cast<std::size_t>(c);
     std::uint8_t* mean = means.ptr<std::uint8_t>(c);
-    const std::uint8_t* old = centres_.row(c);
     for (int d = 0; d < kDescriptorLength; ++d) {
       const long sum = sums[cell * kDescriptorLength + static_cast<std::size_t>(d)];
-      mean[d] = static_cast<std::uint8_t>(counts[cell] == 0 ? old[d] : (sum + counts[cell] / 2) / counts[cell]);
+      mean[d] = static_cast<std::uint8_t>(counts[cell] == 0 ? centres_.value(c, d) : (sum + counts[cell] / 2) / counts[cell]);
     }
   }
   centres_ = DescriptorRows{};

@@ -18,27 +18,29 @@ int PaddedRows(int rows) { return (rows + kTile - 1) / kTile * kTile; }
 
 // Squared distances of kTile query rows (consecutive, padded) to every
 // padded train row: out[r * train_rows + j]. Products summed in 32 bits
-// are exact (at most 128 * 255^2). query_norms are the rows' squared norms,
-// or their shifted norms for the VNNI kernel (QueryNorms).
-using SquaredDistancesFn = void (*)(const std::uint8_t* query, const std::int32_t* query_norms,
-                                    const std::uint8_t* train, const std::int32_t* train_norms,
-                                    int train_rows, std::int32_t* out);
+// are exact (at most 128 * 255^2). Value is the rows' form a kernel reads
+// (16-bit values, or bytes for the VNNI kernel), query_norms the norms it
+// adds (RowsFor).
+template <typename Value>
+using SquaredDistancesFn = void (*)(const Value* query, const std::int32_t* query_norms, const Value* train,
+                                    const std::int32_t* train_norms, int train_rows, std::int32_t* out);
 
 // One row's squared distance to one other, exact, from their squared
-// norms. GCC vectorises the dot product into 16-bit multiply-adds (pmaddwd)
-// for any x86-64, and plainly elsewhere.
-std::int32_t SquaredDistance(const std::uint8_t* a, std::int32_t a_norm, const std::uint8_t* b, std::int32_t b_norm) {
+// norms. GCC vectorises the dot product of 16-bit rows into 16-bit
+// multiply-adds (pmaddwd) for any x86-64, and plainly elsewhere.
+template <typename Value>
+std::int32_t SquaredDistance(const Value* a, std::int32_t a_norm, const Value* b, std::int32_t b_norm) {
   std::int32_t dot = 0;
   for (int k = 0; k < kDescriptorLength; ++k) dot += a[k] * b[k];
   return a_norm + b_norm - 2 * dot;
 }
 
 // The baseline kernel.
-void SquaredDistancesPortable(const std::uint8_t* query, const std::int32_t* query_norms,
-                              const std::uint8_t* train, const std::int32_t* train_norms, int train_rows,
+void SquaredDistancesPortable(const std::int16_t* query, const std::int32_t* query_norms,
+                              const std::int16_t* train, const std::int32_t* train_norms, int train_rows,
                               std::int32_t* out) {
   for (int j = 0; j < train_rows; ++j) {
-    const std::uint8_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    const std::int16_t* t = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     for (int r = 0; r < kTile; ++r) {
       out[static_cast<std::ptrdiff_t>(r) * train_rows + j] =
           SquaredDistance(query + r * kDescriptorLength, query_norms[r], t, train_norms[j]);
@@ -59,23 +61,22 @@ __attribute__((target("avx2"), always_inline)) inline __m256i HorizontalSums8(co
                           _mm256_permute2x128_si256(s0123, s4567, 0x31));
 }
 
-// 16 bytes widened to 16-bit lanes.
-__attribute__((target("avx2"))) inline __m256i Load16(const std::uint8_t* p) {
-  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+__attribute__((target("avx2"))) inline __m256i Load16(const std::int16_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
 }
 
 // The dot products of four query rows with two train rows, lane 2r + c for
 // query row r and train row c. A 4 x 2 register tile, 16 values a step, so
 // every loaded vector feeds two or four multiply-adds. Named accumulators:
 // an array of them, fully unrolled, made GCC spill every product.
-__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::uint8_t* const* query,
-                                                                          const std::uint8_t* t0,
-                                                                          const std::uint8_t* t1) {
+__attribute__((target("avx2"), always_inline)) inline __m256i Dots4x2Avx2(const std::int16_t* const* query,
+                                                                          const std::int16_t* t0,
+                                                                          const std::int16_t* t1) {
   constexpr int kStep = 16;
-  const std::uint8_t* q0 = query[0];
-  const std::uint8_t* q1 = query[1];
-  const std::uint8_t* q2 = query[2];
-  const std::uint8_t* q3 = query[3];
+  const std::int16_t* q0 = query[0];
+  const std::int16_t* q1 = query[1];
+  const std::int16_t* q2 = query[2];
+  const std::int16_t* q3 = query[3];
   __m256i a00 = _mm256_setzero_si256(), a01 = a00, a10 = a00, a11 = a00;
   __m256i a20 = a00, a21 = a00, a30 = a00, a31 = a00;
 #pragma GCC unroll 2
@@ -113,15 +114,15 @@ __attribute__((target("avx2"), always_inline)) inline void StoreSquared(__m256i 
   }
 }
 
-__attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::uint8_t* query,
+__attribute__((target("avx2"))) void SquaredDistancesAvx2(const std::int16_t* query,
                                                            const std::int32_t* query_norms,
-                                                           const std::uint8_t* train,
+                                                           const std::int16_t* train,
                                                            const std::int32_t* train_norms, int train_rows,
                                                            std::int32_t* out) {
-  const std::uint8_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
+  const std::int16_t* const rows[kTile] = {query, query + kDescriptorLength, query + 2 * kDescriptorLength,
                                            query + 3 * kDescriptorLength};
   for (int j = 0; j < train_rows; j += 2) {
-    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(j) * kDescriptorLength;
     StoreSquared(Dots4x2Avx2(rows, t0, t0 + kDescriptorLength), query_norms, train_norms, j, train_rows, out);
   }
 }
@@ -180,12 +181,12 @@ __attribute__((target("avx2"), always_inline)) inline void StoreNearest(const Ne
   }
 }
 
-__attribute__((target("avx2"))) void NearestTwoAvx2(const std::uint8_t* const* query, const std::int32_t* query_norms,
-                                                     const std::uint8_t* train, const std::int32_t* train_norms,
+__attribute__((target("avx2"))) void NearestTwoAvx2(const std::int16_t* const* query, const std::int32_t* query_norms,
+                                                     const std::int16_t* train, const std::int32_t* train_norms,
                                                      int pairs, NearestTwo* out) {
   NearestLanes lanes = StartLanes(query_norms);
   for (int p = 0; p < pairs; ++p) {
-    const std::uint8_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
+    const std::int16_t* t0 = train + static_cast<std::ptrdiff_t>(2 * p) * kDescriptorLength;
     OfferPair(lanes, Dots4x2Avx2(query, t0, t0 + kDescriptorLength), train_norms + 2 * p);
   }
   StoreNearest(lanes, out);
@@ -320,17 +321,16 @@ void SmallestIndicesPortable(std::span<const std::int32_t> values, std::span<int
   }
 }
 
-SquaredDistancesFn KernelFunction(DistanceKernel kernel) {
-#if PLACEREC_X86
-  if (kernel == DistanceKernel::kAvx2) return SquaredDistancesAvx2;
-  if (kernel == DistanceKernel::kAvx512Vnni) return SquaredDistancesAvx512;
-#endif
-  return SquaredDistancesPortable;
+// Row i in the form a kernel reads: 16-bit values, or bytes (VNNI).
+template <typename Value>
+const Value* RowOf(const DescriptorRows& rows, int i);
+template <>
+const std::int16_t* RowOf(const DescriptorRows& rows, int i) {
+  return rows.row(i);
 }
-
-// The query norms a kernel adds to its products.
-const std::int32_t* QueryNorms(const DescriptorRows& query, DistanceKernel kernel) {
-  return kernel == DistanceKernel::kAvx512Vnni ? query.shifted_norms() : query.squared_norms();
+template <>
+const std::uint8_t* RowOf(const DescriptorRows& rows, int i) {
+  return rows.byte_row(i);
 }
 
 // Strictly closer replaces, as OpenCV's batchDistance keeps its k nearest:
@@ -347,27 +347,39 @@ void Offer(NearestTwo& n, int train_row, std::int32_t squared) {
 
 }  // namespace
 
+void DescriptorRows::Resize(int rows) {
+  const int padded = PaddedRows(rows);
+  const std::size_t values = static_cast<std::size_t>(padded) * kDescriptorLength;
+  if (form_ == Form::kBytes) {
+    bytes_.resize(values, 0);
+    shifted_norms_.resize(static_cast<std::size_t>(padded), 0);
+  } else {
+    values_.resize(values, 0);
+  }
+  squared_norms_.resize(static_cast<std::size_t>(padded), 0);
+}
+
 void DescriptorRows::Append(const cv::Mat& descriptors) {
   CV_Assert(descriptors.empty() || (descriptors.type() == CV_8U && descriptors.cols == kDescriptorLength));
   if (descriptors.rows == 0) return;
-  const int rows = rows_ + descriptors.rows;
-  const int padded = PaddedRows(rows);
-  values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
-  squared_norms_.resize(static_cast<std::size_t>(padded), 0);
-  shifted_norms_.resize(static_cast<std::size_t>(padded), 0);
+  Resize(rows_ + descriptors.rows);
   for (int r = 0; r < descriptors.rows; ++r) {
     const std::uint8_t* src = descriptors.ptr<std::uint8_t>(r);
-    std::uint8_t* dst = values_.data() + static_cast<std::size_t>(rows_ + r) * kDescriptorLength;
+    const auto at = static_cast<std::size_t>(rows_ + r);
     std::int32_t norm = 0, sum = 0;
     for (int k = 0; k < kDescriptorLength; ++k) {
-      dst[k] = src[k];
       norm += src[k] * src[k];
       sum += src[k];
     }
-    squared_norms_[static_cast<std::size_t>(rows_ + r)] = norm;
-    shifted_norms_[static_cast<std::size_t>(rows_ + r)] = norm - 256 * sum;
+    squared_norms_[at] = norm;
+    if (form_ == Form::kBytes) {
+      std::copy_n(src, kDescriptorLength, bytes_.data() + at * kDescriptorLength);
+      shifted_norms_[at] = norm - 256 * sum;
+    } else {
+      std::copy_n(src, kDescriptorLength, values_.data() + at * kDescriptorLength);
+    }
   }
-  rows_ = rows;
+  rows_ += descriptors.rows;
 }
 
 DescriptorRows RowsOf(const cv::Mat& descriptors) {
@@ -377,21 +389,42 @@ DescriptorRows RowsOf(const cv::Mat& descriptors) {
 }
 
 void DescriptorRows::AppendRow(const DescriptorRows& other, int row) {
-  const int padded = PaddedRows(rows_ + 1);
-  values_.resize(static_cast<std::size_t>(padded) * kDescriptorLength, 0);
-  squared_norms_.resize(static_cast<std::size_t>(padded), 0);
-  shifted_norms_.resize(static_cast<std::size_t>(padded), 0);
-  std::copy_n(other.row(row), kDescriptorLength, values_.data() + static_cast<std::size_t>(rows_) * kDescriptorLength);
-  squared_norms_[static_cast<std::size_t>(rows_)] = other.squared_norms()[row];
-  shifted_norms_[static_cast<std::size_t>(rows_)] = other.shifted_norms()[row];
+  Resize(rows_ + 1);
+  const auto at = static_cast<std::size_t>(rows_);
+  const std::int32_t norm = other.squared_norms()[row];
+  squared_norms_[at] = norm;
+  if (form_ == Form::kBytes) {
+    std::uint8_t* dst = bytes_.data() + at * kDescriptorLength;
+    std::int32_t sum = 0;
+    for (int k = 0; k < kDescriptorLength; ++k) {
+      dst[k] = static_cast<std::uint8_t>(other.value(row, k));
+      sum += dst[k];
+    }
+    shifted_norms_[at] = norm - 256 * sum;
+  } else {
+    std::int16_t* dst = values_.data() + at * kDescriptorLength;
+    for (int k = 0; k < kDescriptorLength; ++k) dst[k] = static_cast<std::int16_t>(other.value(row, k));
+  }
   ++rows_;
 }
 
 void DescriptorRows::Reserve(int rows) {
   const int padded = PaddedRows(rows);
-  values_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
+  if (form_ == Form::kBytes) {
+    bytes_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
+    shifted_norms_.reserve(static_cast<std::size_t>(padded));
+  } else {
+    values_.reserve(static_cast<std::size_t>(padded) * kDescriptorLength);
+  }
   squared_norms_.reserve(static_cast<std::size_t>(padded));
-  shifted_norms_.reserve(static_cast<std::size_t>(padded));
+}
+
+DescriptorRows DescriptorRows::InForm(Form form) const {
+  if (form == form_) return *this;
+  DescriptorRows copy(form);
+  copy.Reserve(rows_);
+  for (int r = 0; r < rows_; ++r) copy.AppendRow(*this, r);
+  return copy;
 }
 
 bool KernelSupported(DistanceKernel kernel) {
@@ -445,19 +478,34 @@ const char* KernelName(DistanceKernel kernel) {
 
 namespace {
 
+template <typename Value, typename Visit>
+void ForEachTileOf(const DescriptorRows& query, const DescriptorRows& train, SquaredDistancesFn<Value> squared_distances,
+                   const std::int32_t* query_norms, Visit visit) {
+  const int train_padded = train.padded_rows();
+  std::vector<std::int32_t> tile(static_cast<std::size_t>(kTile) * static_cast<std::size_t>(train_padded));
+  for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
+    squared_distances(RowOf<Value>(query, q0), query_norms + q0, RowOf<Value>(train, 0), train.squared_norms(),
+                      train_padded, tile.data());
+    visit(q0, std::min(kTile, query.rows() - q0), tile.data());
+  }
+}
+
 // Calls visit(first query row, rows in the tile, distances) for each tile of
 // kTile query rows; distances hold train.padded_rows() values per row.
 template <typename Visit>
 void ForEachDistanceTile(const DescriptorRows& query, const DescriptorRows& train, DistanceKernel kernel,
                          Visit visit) {
-  const int train_padded = train.padded_rows();
-  std::vector<std::int32_t> tile(static_cast<std::size_t>(kTile) * static_cast<std::size_t>(train_padded));
-  const SquaredDistancesFn squared_distances = KernelFunction(kernel);
-  for (int q0 = 0; q0 < query.rows(); q0 += kTile) {
-    squared_distances(query.row(q0), QueryNorms(query, kernel) + q0, train.row(0), train.squared_norms(),
-                      train_padded, tile.data());
-    visit(q0, std::min(kTile, query.rows() - q0), tile.data());
+#if PLACEREC_X86
+  if (kernel == DistanceKernel::kAvx512Vnni) {
+    ForEachTileOf<std::uint8_t>(query, train, SquaredDistancesAvx512, query.shifted_norms(), visit);
+    return;
   }
+  if (kernel == DistanceKernel::kAvx2) {
+    ForEachTileOf<std::int16_t>(query, train, SquaredDistancesAvx2, query.squared_norms(), visit);
+    return;
+  }
+#endif
+  ForEachTileOf<std::int16_t>(query, train, SquaredDistancesPortable, query.squared_norms(), visit);
 }
 
 // Any kernel: a row of squared distances per query row, scanned.
@@ -484,37 +532,50 @@ void ScanDistanceRows(const DescriptorRows& query, const DescriptorRows& train, 
 }
 
 #if PLACEREC_X86
+template <typename Value>
+using NearestTwoFn = void (*)(const Value* const* query, const std::int32_t* query_norms, const Value* train,
+                              const std::int32_t* train_norms, int pairs, NearestTwo* out);
+
+template <typename Value>
+void NearestTwoOfTiles(const DescriptorRows& query, std::span<const int> listed, const DescriptorRows& train,
+                       NearestTwoFn<Value> nearest_two, const std::int32_t* kernel_norms, std::span<NearestTwo> out) {
+  const int count = listed.empty() ? query.rows() : static_cast<int>(listed.size());
+  const int pairs = train.rows() / 2;
+  const int last = train.rows() - 1;  // the odd row out, if any
+  for (int i0 = 0; i0 < count; i0 += kTile) {
+    const Value* rows[kTile];
+    int row_of[kTile];
+    std::int32_t norms[kTile];
+    for (int r = 0; r < kTile; ++r) {
+      const int i = std::min(i0 + r, count - 1);  // a short last tile repeats its last row
+      row_of[r] = listed.empty() ? i : listed[static_cast<std::size_t>(i)];
+      rows[r] = RowOf<Value>(query, row_of[r]);
+      norms[r] = kernel_norms[row_of[r]];
+    }
+    NearestTwo tile[kTile];
+    nearest_two(rows, norms, RowOf<Value>(train, 0), train.squared_norms(), pairs, tile);
+    if (train.rows() % 2 == 1) {
+      for (int r = 0; r < kTile; ++r) {
+        Offer(tile[r], last,
+              SquaredDistance(rows[r], query.squared_norms()[row_of[r]], RowOf<Value>(train, last),
+                              train.squared_norms()[last]));
+      }
+    }
+    const int tile_rows = std::min(kTile, count - i0);
+    std::copy(tile, tile + tile_rows, out.begin() + i0);
+  }
+}
+
 // A vector kernel without the back direction: the neighbours kept in
 // registers. The query rows are the listed ones (out[i] for listed[i]), or
 // every row in order when `listed` is empty; a tile's rows are read where
 // they lie, so listed rows are not copied together first.
 void NearestTwoInRegisters(const DescriptorRows& query, std::span<const int> listed, const DescriptorRows& train,
                            DistanceKernel kernel, std::span<NearestTwo> out) {
-  const auto nearest_two = kernel == DistanceKernel::kAvx512Vnni ? NearestTwoAvx512 : NearestTwoAvx2;
-  const int count = listed.empty() ? query.rows() : static_cast<int>(listed.size());
-  const int pairs = train.rows() / 2;
-  const int last = train.rows() - 1;  // the odd row out, if any
-  const std::int32_t* kernel_norms = QueryNorms(query, kernel);
-  for (int i0 = 0; i0 < count; i0 += kTile) {
-    const std::uint8_t* rows[kTile];
-    int row_of[kTile];
-    std::int32_t norms[kTile];
-    for (int r = 0; r < kTile; ++r) {
-      const int i = std::min(i0 + r, count - 1);  // a short last tile repeats its last row
-      row_of[r] = listed.empty() ? i : listed[static_cast<std::size_t>(i)];
-      rows[r] = query.row(row_of[r]);
-      norms[r] = kernel_norms[row_of[r]];
-    }
-    NearestTwo tile[kTile];
-    nearest_two(rows, norms, train.row(0), train.squared_norms(), pairs, tile);
-    if (train.rows() % 2 == 1) {
-      for (int r = 0; r < kTile; ++r) {
-        Offer(tile[r], last,
-              SquaredDistance(rows[r], query.squared_norms()[row_of[r]], train.row(last), train.squared_norms()[last]));
-      }
-    }
-    const int tile_rows = std::min(kTile, count - i0);
-    std::copy(tile, tile + tile_rows, out.begin() + i0);
+  if (kernel == DistanceKernel::kAvx512Vnni) {
+    NearestTwoOfTiles<std::uint8_t>(query, listed, train, NearestTwoAvx512, query.shifted_norms(), out);
+  } else {
+    NearestTwoOfTiles<std::int16_t>(query, listed, train, NearestTwoAvx2, query.squared_norms(), out);
   }
 }
 #endif
@@ -529,6 +590,11 @@ void FindNearestTwo(const DescriptorRows& query, const DescriptorRows& train, st
   std::fill(out.begin(), out.end(), NearestTwo{});
   std::fill(nearest_query_of_train.begin(), nearest_query_of_train.end(), -1);
   if (query.rows() == 0 || train.rows() == 0) return;
+  const DescriptorRows::Form form = DescriptorRows::FormFor(kernel);
+  if (query.form() != form || train.form() != form) {
+    FindNearestTwo(query.InForm(form), train.InForm(form), out, nearest_query_of_train, kernel);
+    return;
+  }
 #if PLACEREC_X86
   if (kernel != DistanceKernel::kPortable && nearest_query_of_train.empty()) {
     NearestTwoInRegisters(query, {}, train, kernel, out);
@@ -544,13 +610,18 @@ void FindNearestTwoOfRows(const DescriptorRows& query, std::span<const int> list
   CV_Assert(out.size() == listed.size());
   std::fill(out.begin(), out.end(), NearestTwo{});
   if (listed.empty() || train.rows() == 0) return;
+  const DescriptorRows::Form form = DescriptorRows::FormFor(kernel);
+  if (query.form() != form || train.form() != form) {
+    FindNearestTwoOfRows(query.InForm(form), listed, train.InForm(form), out, kernel);
+    return;
+  }
 #if PLACEREC_X86
   if (kernel != DistanceKernel::kPortable) {
     NearestTwoInRegisters(query, listed, train, kernel, out);
     return;
   }
 #endif
-  DescriptorRows gathered;
+  DescriptorRows gathered(form);
   gathered.Reserve(static_cast<int>(listed.size()));
   for (const int row : listed) gathered.AppendRow(query, row);
   FindNearestTwo(gathered, train, out, {}, kernel);
@@ -575,6 +646,11 @@ void SquaredDistanceMatrix(const DescriptorRows& query, const DescriptorRows& tr
   CV_Assert(KernelSupported(kernel));
   CV_Assert(out.size() == static_cast<std::size_t>(query.rows()) * static_cast<std::size_t>(train.rows()));
   if (query.rows() == 0 || train.rows() == 0) return;
+  const DescriptorRows::Form form = DescriptorRows::FormFor(kernel);
+  if (query.form() != form || train.form() != form) {
+    SquaredDistanceMatrix(query.InForm(form), train.InForm(form), out, kernel);
+    return;
+  }
   const int train_padded = train.padded_rows();
   ForEachDistanceTile(query, train, kernel, [&](int q0, int tile_rows, const std::int32_t* tile) {
     for (int r = 0; r < tile_rows; ++r) {

@@ -35,49 +35,6 @@ namespace placerec {
 
 inline constexpr int kDescriptorLength = 128;
 
-// Descriptor rows copied once into padded rows of bytes, with their squared
-// norms, so that one set can be matched against many others without
-// converting it again.
-class DescriptorRows {
- public:
-  // Appends the rows of a CV_8U matrix with kDescriptorLength columns.
-  void Append(const cv::Mat& descriptors);
-  // Appends row `row` of another set.
-  void AppendRow(const DescriptorRows& other, int row);
-  // Makes room for this many rows in all, so that appending allocates no more.
-  void Reserve(int rows);
-
-  int rows() const { return rows_; }
-  const std::uint8_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
-  const std::int32_t* squared_norms() const { return squared_norms_.data(); }
-  // Each row's squared norm less 256 times the sum of its values: what the
-  // VNNI kernel adds to its products with train values shifted by -128
-  // (q.t = q.(t - 128) + 128 sum(q)) to get the exact squared distance.
-  const std::int32_t* shifted_norms() const { return shifted_norms_.data(); }
-  // Rows held including the zero padding up to a multiple of kRowPadding,
-  // which lets the kernels run whole tiles.
-  int padded_rows() const { return static_cast<int>(squared_norms_.size()); }
-
-  static constexpr int kRowPadding = 4;
-
- private:
-  std::vector<std::uint8_t> values_;         // padded_rows() x kDescriptorLength
-  std::vector<std::int32_t> squared_norms_;  // padded_rows()
-  std::vector<std::int32_t> shifted_norms_;  // padded_rows()
-  int rows_ = 0;
-};
-
-// The rows of a CV_8U matrix with kDescriptorLength columns.
-DescriptorRows RowsOf(const cv::Mat& descriptors);
-
-// A query row's two nearest train rows as squared distances.
-struct NearestTwo {
-  static constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::max();
-  int nearest = -1;                   // train row, -1 when train is empty
-  std::int32_t nearest_squared = kNone;
-  std::int32_t second_squared = kNone;  // kNone when train has one row
-};
-
 // The dot-product kernels; every one gives the same distances.
 enum class DistanceKernel {
   kPortable,  // plain C++, vectorised by the compiler for the build's target
@@ -92,6 +49,73 @@ std::span<const DistanceKernel> AllDistanceKernels();
 DistanceKernel BestDistanceKernel();
 bool KernelSupported(DistanceKernel kernel);
 const char* KernelName(DistanceKernel kernel);
+
+// Descriptor rows copied once, with their squared norms, so that one set
+// can be matched against many others without converting it again. They are
+// held in the form the kernel in use reads: widened to 16 bits for the AVX2
+// and portable kernels, bytes for the VNNI kernel (half the memory, and
+// appending is a copy). A kernel given rows in the other form works on
+// converted copies (tests and benchmarks that run every kernel do).
+class DescriptorRows {
+ public:
+  enum class Form { kWidened, kBytes };
+  static Form FormFor(DistanceKernel kernel) {
+    return kernel == DistanceKernel::kAvx512Vnni ? Form::kBytes : Form::kWidened;
+  }
+
+  DescriptorRows() : DescriptorRows(FormFor(BestDistanceKernel())) {}
+  explicit DescriptorRows(Form form) : form_(form) {}
+
+  // Appends the rows of a CV_8U matrix with kDescriptorLength columns.
+  void Append(const cv::Mat& descriptors);
+  // Appends row `row` of another set (of either form).
+  void AppendRow(const DescriptorRows& other, int row);
+  // Makes room for this many rows in all, so that appending allocates no more.
+  void Reserve(int rows);
+  // A copy in the given form.
+  DescriptorRows InForm(Form form) const;
+
+  Form form() const { return form_; }
+  int rows() const { return rows_; }
+  // Row i's values: row() in Form::kWidened, byte_row() in Form::kBytes.
+  const std::int16_t* row(int i) const { return values_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
+  const std::uint8_t* byte_row(int i) const { return bytes_.data() + static_cast<std::size_t>(i) * kDescriptorLength; }
+  // Value k of row i, in either form.
+  int value(int i, int k) const { return form_ == Form::kBytes ? byte_row(i)[k] : row(i)[k]; }
+  const std::int32_t* squared_norms() const { return squared_norms_.data(); }
+  // Form::kBytes only: each row's squared norm less 256 times the sum of
+  // its values, what the VNNI kernel adds to its products with train values
+  // shifted by -128 (q.t = q.(t - 128) + 128 sum(q)) to get the exact
+  // squared distance.
+  const std::int32_t* shifted_norms() const { return shifted_norms_.data(); }
+  // Rows held including the zero padding up to a multiple of kRowPadding,
+  // which lets the kernels run whole tiles.
+  int padded_rows() const { return static_cast<int>(squared_norms_.size()); }
+
+  static constexpr int kRowPadding = 4;
+
+ private:
+  // Sizes every array for `rows` rows (zero padding included).
+  void Resize(int rows);
+
+  Form form_;
+  std::vector<std::int16_t> values_;         // Form::kWidened: padded_rows() x kDescriptorLength
+  std::vector<std::uint8_t> bytes_;          // Form::kBytes: padded_rows() x kDescriptorLength
+  std::vector<std::int32_t> squared_norms_;  // padded_rows()
+  std::vector<std::int32_t> shifted_norms_;  // Form::kBytes: padded_rows()
+  int rows_ = 0;
+};
+
+// The rows of a CV_8U matrix with kDescriptorLength columns.
+DescriptorRows RowsOf(const cv::Mat& descriptors);
+
+// A query row's two nearest train rows as squared distances.
+struct NearestTwo {
+  static constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::max();
+  int nearest = -1;                   // train row, -1 when train is empty
+  std::int32_t nearest_squared = kNone;
+  std::int32_t second_squared = kNone;  // kNone when train has one row
+};
 
 // For every query row, its nearest and second-nearest train rows (exact;
 // ties keep the lower train row). out.size() must be query.rows(). When

@@ -82,7 +82,7 @@ class FrameMatcher {
  private:
   const QueryFrame& frame_;
   ObjectMatchOptions options_;
-  DescriptorRows rows_;   // frame_'s descriptors, copied once
+  DescriptorRows rows_;   // frame_'s descriptors, widened once
   DescriptorCells cells_;  // over rows_
 };
 

@@ -267,9 +267,10 @@ std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
   const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
+  const DescriptorRows query_rows = RowsOf(query.descriptors);  // once for every landmark verified
   for (const std::uint32_t slot : shortlist) {
     const Landmark& landmark = landmarks_[slot];
-    if (const int n = ObjectCorrespondences(query, landmark.object, matching); n > 0) {
+    if (const int n = ObjectCorrespondences(query_rows, RowsOf(landmark.object.descriptors), matching); n > 0) {
       matches.push_back(LandmarkMatch{landmark.id, n});
     }
   }

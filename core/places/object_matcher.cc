@@ -91,8 +91,12 @@ std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& tr
 
 int ObjectCorrespondences(const StoredObject& a, const StoredObject& b,
                           const ObjectMatchOptions& options) {
-  const int n = static_cast<int>(RatioTestMatches(a.descriptors, b.descriptors, options).size());
-  return PassesObjectThresholds(n, a.descriptors.rows, b.descriptors.rows, options) ? n : 0;
+  return ObjectCorrespondences(RowsOf(a.descriptors), RowsOf(b.descriptors), options);
+}
+
+int ObjectCorrespondences(const DescriptorRows& a, const DescriptorRows& b, const ObjectMatchOptions& options) {
+  const int n = static_cast<int>(Correspondences(a, b, options).size());
+  return PassesObjectThresholds(n, a.rows(), b.rows(), options) ? n : 0;
 }
 
 StackedDescriptors::StackedDescriptors(std::span<const StoredObject> objects) {

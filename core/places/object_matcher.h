@@ -77,6 +77,9 @@ std::vector<cv::DMatch> RatioTestMatches(const cv::Mat& query, const cv::Mat& tr
 // b's, 0 when below min_correspondences or min_fraction.
 int ObjectCorrespondences(const StoredObject& a, const StoredObject& b,
                           const ObjectMatchOptions& options);
+// The same with both objects' descriptors as rows, for one object verified
+// against many (its rows made once).
+int ObjectCorrespondences(const DescriptorRows& a, const DescriptorRows& b, const ObjectMatchOptions& options);
 
 struct SceneMatch {
   std::vector<ObjectPair> pairs;
@@ -100,7 +103,7 @@ struct StackedDescriptors {
 // the other's (so the ratio test runs against the whole other scene), then
 // the correspondences are counted per object pair and the pairs chosen one
 // to one, most correspondences first (Section III.C step 5 compares O_c with
-// O_m this way). The query scene's descriptors are stacked and copied once,
+// O_m this way). The query scene's descriptors are stacked and widened once,
 // for all the scenes it is matched with; the objects must outlive the matcher.
 class SceneMatcher {
  public:

@@ -132,10 +132,13 @@ void TimeKernels(const std::vector<StoredScene>& scenes) {
               "nearest query of every train row too):\n", a.rows.rows(), b.rows.rows());
   for (const DistanceKernel k : AllDistanceKernels()) {
     if (!KernelSupported(k)) continue;
+    // The rows in the form this kernel reads, as on a CPU where it is the best.
+    const DescriptorRows query = a.rows.InForm(DescriptorRows::FormFor(k));
+    const DescriptorRows train = b.rows.InForm(DescriptorRows::FormFor(k));
     std::vector<double> one_way, mutual;
     for (int i = 0; i < 20; ++i) {
-      one_way.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(a.rows, b.rows, nearest, {}, k); }));
-      mutual.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(a.rows, b.rows, nearest, back, k); }));
+      one_way.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(query, train, nearest, {}, k); }));
+      mutual.push_back(bench::ThreadCpuMsOf([&] { FindNearestTwo(query, train, nearest, back, k); }));
     }
     std::printf("  %-9s %7.3f ms, mutual %7.3f ms\n", KernelName(k), bench::Median(one_way), bench::Median(mutual));
   }

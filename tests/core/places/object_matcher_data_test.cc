@@ -94,7 +94,7 @@ TEST(ObjectMatcherDataTest, EveryKernelFindsTheBruteForceNeighbours) {
     for (int t = 0; t < nt; ++t) {
       std::int32_t d = 0;
       for (int k = 0; k < kDescriptorLength; ++k) {
-        const int diff = query.rows.row(q)[k] - train.rows.row(t)[k];
+        const int diff = query.rows.value(q, k) - train.rows.value(t, k);
         d += diff * diff;
       }
       if (d < n.nearest_squared) {

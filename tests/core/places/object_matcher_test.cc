@@ -186,18 +186,34 @@ TEST(DescriptorDistanceTest, EmptyAndOneRowTrain) {
   FindNearestTwo(DescriptorRows{}, RowsOf(one), none, {});
 }
 
-TEST(DescriptorDistanceTest, AppendStacksMatrices) {
+// Both forms hold the same values and norms, and convert into each other;
+// the bytes form's shifted norm is the squared norm less 256 times the sum.
+TEST(DescriptorDistanceTest, AppendStacksMatricesInEitherForm) {
   std::mt19937 rng(5);
   const cv::Mat a = RandomDescriptors(rng, 3);
   const cv::Mat b = RandomDescriptors(rng, 6);
-  DescriptorRows rows;
-  rows.Append(a);
-  rows.Append(cv::Mat());
-  rows.Append(b);
-  EXPECT_EQ(rows.rows(), 9);
-  EXPECT_EQ(rows.padded_rows() % DescriptorRows::kRowPadding, 0);
-  EXPECT_EQ(rows.row(4)[7], b.at<std::uint8_t>(1, 7));
-  EXPECT_EQ(rows.squared_norms()[4], SquaredDistance(b, 1, cv::Mat::zeros(1, kDescriptorLength, CV_8U), 0));
+  for (const DescriptorRows::Form form : {DescriptorRows::Form::kWidened, DescriptorRows::Form::kBytes}) {
+    DescriptorRows rows(form);
+    rows.Append(a);
+    rows.Append(cv::Mat());
+    rows.Append(b);
+    EXPECT_EQ(rows.form(), form);
+    EXPECT_EQ(rows.rows(), 9);
+    EXPECT_EQ(rows.padded_rows() % DescriptorRows::kRowPadding, 0);
+    EXPECT_EQ(rows.value(4, 7), b.at<std::uint8_t>(1, 7));
+    EXPECT_EQ(rows.squared_norms()[4], SquaredDistance(b, 1, cv::Mat::zeros(1, kDescriptorLength, CV_8U), 0));
+    const DescriptorRows::Form other_form =
+        form == DescriptorRows::Form::kBytes ? DescriptorRows::Form::kWidened : DescriptorRows::Form::kBytes;
+    const DescriptorRows other = rows.InForm(other_form);
+    ASSERT_EQ(other.form(), other_form);
+    ASSERT_EQ(other.rows(), rows.rows());
+    for (int r = 0; r < rows.rows(); ++r) {
+      EXPECT_EQ(other.squared_norms()[r], rows.squared_norms()[r]);
+      for (int k = 0; k < kDescriptorLength; ++k) ASSERT_EQ(other.value(r, k), rows.value(r, k));
+    }
+    const DescriptorRows& bytes = form == DescriptorRows::Form::kBytes ? rows : other;
+    EXPECT_EQ(bytes.shifted_norms()[4], bytes.squared_norms()[4] - 256 * static_cast<int>(cv::sum(b.row(1))[0]));
+  }
 }
 
 TEST(DescriptorDistanceTest, ListedRowsEqualTheSearchOfTheGatheredRowsOnEveryKernel) {
