@@ -58,11 +58,16 @@ const char* KernelName(DistanceKernel kernel);
 // converted copies (tests and benchmarks that run every kernel do).
 class DescriptorRows {
  public:
-  enum class Form { kWidened, kBytes };
+  enum class Form {
+    kWidened,  // 16-bit values: the AVX2 and portable kernels
+    kBytes,    // bytes and shifted norms: the VNNI kernel
+  };
+  // The form `kernel` reads.
   static Form FormFor(DistanceKernel kernel) {
     return kernel == DistanceKernel::kAvx512Vnni ? Form::kBytes : Form::kWidened;
   }
 
+  // In the form of this CPU's best kernel.
   DescriptorRows() : DescriptorRows(FormFor(BestDistanceKernel())) {}
   explicit DescriptorRows(Form form) : form_(form) {}
 
