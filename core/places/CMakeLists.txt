@@ -3,6 +3,8 @@
 add_library(placerec_places
   descriptor_arena.cc
   descriptor_distance.cc
+  descriptor_kernels.cc
+  descriptor_rows.cc
   descriptor_cells.cc
   homography_ransac.cc
   object_matcher.cc
