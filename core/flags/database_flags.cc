@@ -64,7 +64,7 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "step 5: largest descriptor distance of a correspondence with the whole frame (0: none)")
       ->capture_default_str();
   command.add_option("--min-score", o.geometry.min_score,
-                     "a loop stands when its score (inliers / stored descriptors of m, plus temporal support) "
+                     "a loop stands when its score (inliers / stored descriptors of m, raised by temporal support) "
                      "is at least this")
       ->capture_default_str();
   command.add_flag("--temporal,!--no-temporal", o.temporal.enabled,
@@ -78,7 +78,14 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "temporal support: fewest RANSAC inliers of an unreported loop kept as support")
       ->capture_default_str();
   command.add_option("--temporal-carry", o.temporal.carry,
-                     "temporal support: share of the previous loop's score a supported loop adds")
+                     "temporal support: a loop k frames back counts carry^k of its score; with --temporal-support "
+                     "added, the share of the support a loop's score adds")
+      ->capture_default_str();
+  command.add_option("--temporal-support", temporal_support,
+                     "temporal support: scaled (a loop's own score times 1 + gain x support, default) or added "
+                     "(its own score plus carry x support)")
+      ->check(CLI::IsMember({"scaled", "added"}));
+  command.add_option("--temporal-gain", o.temporal.gain, "temporal support: the gain of --temporal-support scaled")
       ->capture_default_str();
   command.add_flag("--temporal-continuity,!--no-temporal-continuity", o.temporal.require_continuity,
                    "temporal support: only from a previous loop onto a scene that the current frame's own comparison "
@@ -118,6 +125,8 @@ Status DatabaseFlags::Resolve() {
   options.geometry.model = geometry_model == "fundamental" ? GeometricCheckOptions::Model::kFundamental
                                                            : GeometricCheckOptions::Model::kHomography;
   options.index.search = sketch_search == "scan" ? SketchSearch::kScan : SketchSearch::kBuckets;
+  options.temporal.combination = temporal_support == "added" ? TemporalOptions::Combination::kAdded
+                                                             : TemporalOptions::Combination::kScaled;
   return options.Validate();
 }
 

@@ -14,6 +14,7 @@ struct DatabaseFlags {
   PlaceDatabaseOptions options;
   std::string geometry_model = "homography";  // homography | fundamental
   std::string sketch_search = "scan";        // scan | buckets (LandmarkIndexOptions::search's default)
+  std::string temporal_support = "scaled";   // scaled | added (TemporalOptions::combination)
 
   // Registers the flags on `command`.
   void Register(CLI::App& command);

@@ -72,6 +72,7 @@ Status PlaceDatabaseOptions::Validate() const {
   if (temporal.history < 1) return InvalidArgumentError("temporal history must be >= 1");
   if (temporal.min_support_inliers < 4) return InvalidArgumentError("temporal min_support_inliers must be >= 4");
   if (!(temporal.carry >= 0.0 && temporal.carry < 1.0)) return InvalidArgumentError("temporal carry must be in [0, 1)");
+  if (!(temporal.gain >= 0.0 && temporal.gain <= 100.0)) return InvalidArgumentError("temporal gain must be in [0, 100]");
   if (!(geometry.ransac_threshold > 0.0 && geometry.ransac_threshold < 0.1)) {
     return InvalidArgumentError("geometry ransac_threshold must be in (0, 0.1)");
   }

@@ -56,11 +56,12 @@ struct GeometricCheckOptions {
   int min_inliers = 10;
   // The loop's score is its inliers as a share of m's stored descriptors (a
   // relative measure: a scene that stores 300 descriptors and one that
-  // stores 1,500 are judged alike), plus its temporal support; a loop
-  // stands when the score is at least this. Chosen on castle-P30 and tour:
-  // their worst false loop scores 0.065 and the true ones they find hold from
-  // 0.065 to 0.075 (0.08 loses one on each); the top of that window.
-  double min_score = 0.075;
+  // stores 1,500 are judged alike), raised by its temporal support; a loop
+  // stands when the score is at least this. Chosen with TemporalOptions'
+  // gain on castle-P30 and tour, in their walks and 20 shuffled orders: no
+  // false loop of theirs scores above 0.040 on its own evidence, and 0.055
+  // loses a true loop frame of each walk (core/README.md).
+  double min_score = 0.05;
 };
 
 // The geometric check of step 5: the RANSAC inliers of the model through a
@@ -76,10 +77,20 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
 struct TemporalOptions {
   bool enabled = true;
   int window = 2;       // scenes either side of m
-  // A supported loop's score adds this share of its support's score, so a
-  // run of loops onto one place accumulates evidence (0.7 let chance loops
-  // accumulate too: castle-P30 0.93 -> 0.86).
+  // A loop k frames back gives carry^k of its score as support; with
+  // Combination::kAdded a supported loop's score also adds this share of its
+  // support (0.7 let chance loops accumulate too: castle-P30 0.93 -> 0.86).
   double carry = 0.5;
+  // How the support enters a loop's score. kScaled: its own score times
+  // (1 + gain x support), so support strengthens what the frame's own
+  // comparison shows and cannot lift a loop with little evidence of its own;
+  // kAdded: its own score plus carry x support. kAdded lifted chance loops of
+  // 10 inliers (own score 0.02) onto a neighbour of m' to 0.1-0.17 when the
+  // frames came in another order (core/README.md "Photos in another order").
+  enum class Combination { kScaled, kAdded } combination = Combination::kScaled;
+  // kScaled's gain; chosen with min_score in one grid on castle-P30 and tour
+  // in 20 shuffled orders and in their walks (core/README.md).
+  double gain = 3.0;
   // The robot's last frames whose loops give support, the previous one
   // first; a loop k frames back counts carry^k of its score, so one frame
   // that missed the place does not break a run.

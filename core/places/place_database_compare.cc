@@ -17,6 +17,13 @@ double InlierShare(int inliers, const StoredScene& m) {
   return static_cast<double>(inliers) / std::max(StoredDescriptorCount(m), 1);
 }
 
+// The loop's own score raised by its temporal support (TemporalOptions::Combination).
+double SupportedScore(double own, double support, const TemporalOptions& t) {
+  const double raised = t.combination == TemporalOptions::Combination::kScaled ? own * (1.0 + t.gain * support)
+                                                                               : own + t.carry * support;
+  return std::min(1.0, raised);
+}
+
 }  // namespace
 
 int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& g) {
@@ -197,7 +204,7 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   for (const Loop& loop : found) confirmed.insert(loop.scene);
   for (Loop& loop : found) {
     if (options_.geometry.enabled) {
-      loop.score = std::min(1.0, loop.score + options_.temporal.carry * SupportOf(sources, loop.scene, confirmed));
+      loop.score = SupportedScore(loop.score, SupportOf(sources, loop.scene, confirmed), options_.temporal);
     }
     const bool reported = !options_.geometry.enabled ||
                           (loop.score >= options_.geometry.min_score && loop.inliers >= options_.geometry.min_inliers);

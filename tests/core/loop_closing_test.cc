@@ -5,11 +5,14 @@
 // tour (three sites in turn) report no false loop, also with every photo
 // sent twice (rehearsal); and the bucket search inside the SIFT-count window
 // finds the scan's loop frames on castle-P30 and tour; temporal support
-// does not flow from one place to another.
+// does not flow from one place to another, and scales a loop's own
+// evidence instead of adding to it.
 #include <cstdio>
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -56,8 +59,9 @@ void RunFrames(const std::vector<SequenceFrame>& frames, int copies, const Place
   stats = db.stats();
 }
 
-SequenceRun RunSequence(const std::string& name, int copies = 1,
-                        const PlaceDatabaseOptions& options = PlaceDatabaseOptions{}) {
+// A shared sequence's frames and ground truth, not yet run; no frames when
+// its files cannot be read.
+SequenceRun LoadSequence(const std::string& name) {
   SequenceRun run;
   const std::string dir = *testing::DataRoot() + "/strecha-768/" + name;
   Result<std::vector<SequenceFrame>> frames = ReadSequence(dir + "/sequence.txt");
@@ -67,6 +71,12 @@ SequenceRun RunSequence(const std::string& name, int copies = 1,
   if (!frames.ok() || !gt.ok() || !ambiguous.ok()) return run;
   run.frames = *frames;
   run.truth = GroundTruth{*gt, *ambiguous};
+  return run;
+}
+
+SequenceRun RunSequence(const std::string& name, int copies = 1,
+                        const PlaceDatabaseOptions& options = PlaceDatabaseOptions{}) {
+  SequenceRun run = LoadSequence(name);
   RunFrames(run.frames, copies, options, run.detections, run.stats);
   return run;
 }
@@ -155,10 +165,10 @@ Found FoundBy(const SequenceRun& run) {
 
 // The bucket search (LSH banding of the sketches, core/README.md "Query time
 // at fleet scale") against the scan of every landmark in the window: the
-// same loop frames found, as many true loops, no false one. (Which earlier
-// scene a loop names may differ where a few landmarks of equal standing are
-// shortlisted in another order: on tour 82 true loops each, not all onto the
-// same scenes.)
+// same loop frames found, at least as many true loops, no false one. (Which
+// earlier scene a loop names may differ where a few landmarks of equal
+// standing are shortlisted in another order: on tour 88 true loops by the
+// scan and 90 by the buckets, not all onto the same scenes.)
 void ExpectTheScansLoops(const std::string& name) {
   const SequenceRun scan = RunSequence(name, 1, WithSearch(SketchSearch::kScan));
   const SequenceRun buckets = RunSequence(name, 1, WithSearch(SketchSearch::kBuckets));
@@ -166,7 +176,7 @@ void ExpectTheScansLoops(const std::string& name) {
   const Found by_buckets = FoundBy(buckets);
   ASSERT_FALSE(by_scan.loop_frames.empty()) << name << ": the scan should close loops";
   EXPECT_EQ(by_buckets.loop_frames, by_scan.loop_frames) << name;
-  EXPECT_EQ(by_buckets.true_loops, by_scan.true_loops) << name;
+  EXPECT_GE(by_buckets.true_loops, by_scan.true_loops) << name;
   EXPECT_EQ(by_buckets.false_loops, 0) << name;
   int same = 0;
   for (std::size_t k = 0; k < std::min(scan.detections.size(), buckets.detections.size()); ++k) {
@@ -193,8 +203,8 @@ TEST(LoopClosing, BucketSearchFindsTheScansLoopsOnTour) {
 // wall that RANSAC ties to castle 11 by a repeated detail (25 inliers, a
 // score of 0.04 on its own). Castle 11 lies within the window of a's
 // Herz-Jesu 3 in capture order, so without the continuity rule the
-// Herz-Jesu loop's support lifts that false loop to 0.25 and it is
-// reported; with it, castle 21's own comparison with Herz-Jesu 3 fails, so
+// Herz-Jesu loop's support lifts that false loop past the threshold and it
+// is reported; with it, castle 21's own comparison with Herz-Jesu 3 fails, so
 // no support flows from that loop.
 bool Reported(const std::vector<Detection>& detections, int query, int matched) {
   return std::any_of(detections.begin(), detections.end(),
@@ -225,6 +235,36 @@ TEST(LoopClosing, TemporalSupportDoesNotFlowToAnotherPlace) {
   EXPECT_TRUE(Reported(with_rule, 4, 1)) << "Herz-Jesu 4 should close on Herz-Jesu 3";
   EXPECT_FALSE(Reported(with_rule, 5, 2)) << "castle 21 -> castle 11 is no loop";
   EXPECT_TRUE(Reported(without_rule, 5, 2)) << "the case this test stands for has gone: pick another";
+}
+
+// Temporal support scales a loop's own score (TemporalOptions::kScaled)
+// instead of adding to it. Tour in the order drawn from seed 11 (photos of
+// the three sites mixed, as `placerec eval --shuffle 11` decides them): a
+// previous frame confirms m' and a chance neighbour of m' in capture order
+// passes its own check with a dozen inliers; added support lifted that
+// loop past the threshold, a false loop that left recall at 100% precision
+// at 0.59 (2026-12-25). Scaled, it stays below: no false loop, and 0.91.
+TEST(LoopClosing, ScaledSupportLiftsNoChanceLoopInAnotherOrder) {
+  PLACEREC_REQUIRE_DATA();
+  SequenceRun tour = LoadSequence("tour");
+  ASSERT_FALSE(tour.frames.empty());
+  const std::optional<GroundTruth> truth = ShuffleFrames(tour.frames, tour.truth, 11);
+  ASSERT_TRUE(truth.has_value());
+  const std::vector<SequenceFrame>& frames = tour.frames;
+  PlaceDatabaseOptions added;
+  added.temporal.combination = TemporalOptions::Combination::kAdded;
+  added.geometry.min_score = 0.075;  // the threshold chosen with added support
+  std::vector<Detection> scaled_loops;
+  std::vector<Detection> added_loops;
+  PlaceDatabaseStats stats;
+  RunFrames(frames, 1, PlaceDatabaseOptions{}, scaled_loops, stats);
+  RunFrames(frames, 1, added, added_loops, stats);
+  const LoopEvaluator evaluator(frames, *truth, PlaceDatabaseOptions{}.min_time_gap_s);
+  const LoopMetrics scaled = evaluator.Evaluate(scaled_loops);
+  EXPECT_EQ(scaled.false_detections, 0);
+  EXPECT_GE(evaluator.RecallAtFullPrecision(scaled_loops).recall, 0.85);
+  EXPECT_GT(evaluator.Evaluate(added_loops).false_detections, 0)
+      << "the case this test stands for has gone: pick another order";
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // step 5 (object counts, matched fraction, time gap, other robots), the
 // read-only query and the rebuild from stored decisions.
 #include <algorithm>
+#include <limits>
 #include <atomic>
 #include <optional>
 #include <string>
@@ -358,6 +359,11 @@ TEST(PlaceDatabaseOptionsTest, DefaultsAreValidAndBadValuesAreNot) {
   EXPECT_FALSE(bad.Validate().ok());
   bad = PlaceDatabaseOptions{};
   bad.rehearsal.recent = bad.recent_frames + 1;  // overlaps are measured with the recent frames only
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = PlaceDatabaseOptions{};
+  bad.temporal.gain = -1.0;  // support would lower a supported loop's score
+  EXPECT_FALSE(bad.Validate().ok());
+  bad.temporal.gain = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(bad.Validate().ok());
 }
 
