@@ -77,8 +77,8 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
 struct TemporalOptions {
   bool enabled = true;
   int window = 2;       // scenes either side of m
-  // A loop k frames back gives carry^k of its score as support; with
-  // Combination::kAdded a supported loop's score also adds this share of its
+  // A loop k frames back gives carry^(k-1) of its score as support; with
+  // Combination::kAdded a supported loop's score adds this share of its
   // support (0.7 let chance loops accumulate too: castle-P30 0.93 -> 0.86).
   double carry = 0.5;
   // How the support enters a loop's score. kScaled: its own score times
@@ -92,8 +92,8 @@ struct TemporalOptions {
   // in 20 shuffled orders and in their walks (core/README.md).
   double gain = 3.0;
   // The robot's last frames whose loops give support, the previous one
-  // first; a loop k frames back counts carry^k of its score, so one frame
-  // that missed the place does not break a run.
+  // first; a loop k frames back counts carry^(k-1) of its score, so one
+  // frame that missed the place does not break a run.
   int history = 3;
   // Fewest RANSAC inliers for a loop below the reporting thresholds to be
   // kept as support (castle-P30 with 12: 0.86; with 8: 0.93).

@@ -80,7 +80,7 @@ bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) 
 
 // The best loop (reported or hypothesis) of each of the robot's last
 // temporal.history frames, its score discounted by carry once per frame
-// between (the previous frame's is discounted once more in CompareCandidates).
+// between (SupportedScore then scales or adds it, TemporalOptions::Combination).
 // One a frame: consecutive frames' best loops lie next to each other, and
 // each adds up to 2 window + 1 scenes to compare.
 std::vector<Loop> PlaceDatabase::PreviousLoops(const RobotId& robot) const {
