@@ -91,7 +91,7 @@ void LandmarkIndex::File(std::uint32_t slot, const ObjectKey& representative, co
   tree_.Insert(object.sift_count(), TreeEntry{slot, signature.sketch});
   if (buckets_) {
     if (sketches_.size() <= slot) sketches_.resize(slot + 1);
-    sketches_[slot] = signature.sketch;
+    sketches_[slot].entries = signature.sketch;
     buckets_->Insert(slot, signature.band_entries, object.sift_count());
   }
 }
@@ -222,9 +222,16 @@ LandmarkIndex::Scored LandmarkIndex::SearchBuckets(const Signature& query, int l
       buckets_->Candidates(query.band_entries, lo, hi, &entries_read);
   const bool bands_are_entries = options_.band_rows == 1 && options_.band_sketches == 1;
   Scored scored;
-  for (const SketchBuckets::Candidate& c : candidates) {
+  // Each candidate's sketch is a cache miss at scale (14,000 a query object
+  // at 100,000 scenes in the bench): ask for it well before it is read.
+  constexpr std::size_t kPrefetchAhead = 16;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (!bands_are_entries && i + kPrefetchAhead < candidates.size()) {
+      __builtin_prefetch(&sketches_[candidates[i + kPrefetchAhead].slot]);
+    }
+    const SketchBuckets::Candidate& c = candidates[i];
     // With the sketch's own entries one a band, a shared band is an equal entry.
-    const int equal = bands_are_entries ? c.shared_bands : EqualEntries(sketches_[c.slot], query.sketch);
+    const int equal = bands_are_entries ? c.shared_bands : EqualEntries(sketches_[c.slot].entries, query.sketch);
     if (equal >= options_.min_equal_entries) scored.push_back({equal, c.slot});
   }
   if (counted) {
@@ -311,7 +318,7 @@ std::size_t LandmarkIndex::memory_bytes() const {
     bytes += l.members.capacity() * sizeof(ObjectKey) + l.scenes.capacity() * sizeof(SceneId);
   }
   return bytes + slot_of_.size() * (sizeof(ObjectKey) + sizeof(std::uint32_t) + 16) +
-         tree_.size() * sizeof(TreeEntry) * 2 + sketches_.capacity() * sizeof(Sketch) +
+         tree_.size() * sizeof(TreeEntry) * 2 + sketches_.capacity() * sizeof(AlignedSketch) +
          (buckets_ ? buckets_->memory_bytes() : 0);
 }
 

@@ -213,7 +213,12 @@ class LandmarkIndex {
   std::optional<SketchBuckets> buckets_;  // with SketchSearch::kBuckets
   std::vector<Landmark> landmarks_;  // by slot
   std::vector<std::uint32_t> free_slots_;  // slots of removed landmarks, reused by Insert
-  std::vector<Sketch> sketches_;     // by slot, with kBuckets: its candidates are scored here, 64 bytes each in a row
+  // A sketch on a cache line of its own: the buckets' candidates read one
+  // each, in random order.
+  struct alignas(64) AlignedSketch {
+    Sketch entries{};
+  };
+  std::vector<AlignedSketch> sketches_;  // by slot, with kBuckets: its candidates are scored here
   std::unordered_map<ObjectKey, std::uint32_t, ObjectKeyHash> slot_of_;
   mutable std::atomic<long> queries_{0};
   mutable std::atomic<long> window_objects_{0};
