@@ -78,7 +78,7 @@ void DatabaseFlags::Register(CLI::App& command) {
                      "temporal support: fewest RANSAC inliers of an unreported loop kept as support")
       ->capture_default_str();
   command.add_option("--temporal-carry", o.temporal.carry,
-                     "temporal support: a loop k frames back counts carry^k of its score; with --temporal-support "
+                     "temporal support: a loop k frames back gives carry^(k-1) of its score; with --temporal-support "
                      "added, the share of the support a loop's score adds")
       ->capture_default_str();
   command.add_option("--temporal-support", temporal_support,

@@ -48,9 +48,9 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
 // Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
 // O_c get matched with O_m and there is a big difference between t_c and
 // t_m, then detect a loop". m's stored objects are matched with every
-// descriptor of the current frame (core/frame_matcher.h), so "matched" is
+// descriptor of the current frame (core/places/frame_matcher.h), so "matched" is
 // counted from m's side: the share of O_m re-found in c. The loop's score
-// is its own here; CompareCandidates adds the temporal support.
+// is its own here; CompareCandidates raises it by the temporal support.
 std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c,
                                                  const StoredScene& m, TraceStage& refused_at) const {
   const double nc = static_cast<double>(c.objects.size());

@@ -3,8 +3,8 @@
 // step 5 (object counts, matched fraction, time gap, other robots), the
 // read-only query and the rebuild from stored decisions.
 #include <algorithm>
-#include <limits>
 #include <atomic>
+#include <limits>
 #include <optional>
 #include <string>
 #include <random>
