@@ -131,14 +131,22 @@ int ForeignKeyViolations(const std::string& path) {
 }
 
 // PRAGMA integrity_check's answer ("ok"); "ok" for a file not created yet.
+// Opened for writing, as the next store opens it: a WAL that a kill left
+// needs recovery, which a read-only connection cannot run (its check then
+// fails to start, and SQLite's error is the answer).
 std::string IntegrityCheck(const std::string& path) {
   if (!std::filesystem::exists(path)) return "ok";
   sqlite3* db = nullptr;
-  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr);
   sqlite3_stmt* stmt = nullptr;
-  sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr);
   std::string result;
-  while (sqlite3_step(stmt) == SQLITE_ROW) result += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK) {
+    int rc = SQLITE_OK;
+    while ((rc = sqlite3_step(stmt)) == SQLITE_ROW) result += reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+    if (rc != SQLITE_DONE) result += std::string("integrity_check failed: ") + sqlite3_errmsg(db);
+  } else {
+    result = std::string("integrity_check did not start: ") + sqlite3_errmsg(db);
+  }
   sqlite3_finalize(stmt);
   sqlite3_close(db);
   return result;
