@@ -287,6 +287,8 @@ Status DecisionReader::ForEach(const std::function<Status(Decision&&)>& visit,
     Scan scan(*statements_, *mapped, static_cast<bool>(adopt));
     if (Status s = scan.Run(visit); !s.ok()) return s;
   }
+  // The scan read the file in order; the queries that follow read it at random.
+  if (adopt) AdviseRandomReads(*mapped);
   return snapshot->Commit();
 }
 

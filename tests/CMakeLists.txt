@@ -20,7 +20,7 @@ function(placerec_add_test name)
 endfunction()
 
 add_library(placerec_test_support STATIC test_data.cc server_process.cc nginx_process.cc test_certificates.cc
-                                          test_frames.cc)
+                                          test_frames.cc process_memory_view.cc)
 target_include_directories(placerec_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(placerec_test_support PUBLIC placerec_core GTest::gtest)
 target_compile_options(placerec_test_support PRIVATE ${PLACEREC_WARNINGS})

@@ -1,6 +1,7 @@
 #include "core/places/descriptor_arena.h"
 
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -14,6 +15,22 @@ constexpr std::size_t kHugePage = std::size_t{2} << 20;  // x86-64's transparent
 constexpr std::size_t kAlignment = 64;                   // a cache line: rows are read with vector loads
 
 std::size_t RoundUp(std::size_t n, std::size_t to) { return (n + to - 1) / to * to; }
+
+std::size_t PageBytes() {
+  static const std::size_t page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+  return page;
+}
+
+// The pages [first, last) that `bytes` from `p` lie on, as addresses.
+std::pair<std::uintptr_t, std::uintptr_t> PagesOf(const unsigned char* p, std::size_t bytes) {
+  const auto start = reinterpret_cast<std::uintptr_t>(p);
+  return {start / PageBytes() * PageBytes(), RoundUp(start + bytes, PageBytes())};
+}
+
+void Advise(std::uintptr_t first, std::uintptr_t last, int advice) {
+  // Advice only: a kernel that refuses it reads the pages when they are touched.
+  (void)madvise(reinterpret_cast<void*>(first), last - first, advice);
+}
 
 }  // namespace
 
@@ -168,6 +185,31 @@ void DescriptorArena::Adopt(ExternalDescriptorMemory memory) {
   std::lock_guard lock(mutex_);
   chunk_ends_.emplace(memory.data + memory.bytes, Range{memory.data, true});
   adopted_.push_back(std::move(memory.owner));
+}
+
+void AdviseRandomReads(const ExternalDescriptorMemory& memory) {
+  if (memory.data == nullptr || memory.bytes == 0) return;
+  const auto [first, last] = PagesOf(memory.data, memory.bytes);
+  Advise(first, last, MADV_RANDOM);
+}
+
+void DescriptorArena::ReadAhead(const std::vector<const cv::Mat*>& matrices) const {
+  std::vector<std::pair<std::uintptr_t, std::uintptr_t>> pages;
+  {
+    std::lock_guard lock(mutex_);
+    if (adopted_.empty()) return;
+    for (const cv::Mat* m : matrices) {
+      if (m->empty()) continue;
+      const Range* range = RangeOf(m->data, nullptr);
+      if (range != nullptr && range->adopted) pages.push_back(PagesOf(m->data, m->total() * m->elemSize()));
+    }
+  }
+  std::sort(pages.begin(), pages.end());
+  for (std::size_t i = 0; i < pages.size();) {
+    auto [first, last] = pages[i];
+    for (++i; i < pages.size() && pages[i].first <= last; ++i) last = std::max(last, pages[i].second);
+    Advise(first, last, MADV_WILLNEED);
+  }
 }
 
 bool DescriptorArena::Holds(const cv::Mat& m) const {

@@ -44,6 +44,13 @@ struct ExternalDescriptorMemory {
   std::size_t bytes = 0;
 };
 
+// Tells the kernel that `memory` is read at random from now on (madvise
+// MADV_RANDOM): a fault then reads its own page only, not the read-around
+// window of the device's readahead (8 MB on this machine's disk), which cost
+// about 4 ms a fault and pushed other descriptors out of the page cache.
+// Called once the rebuild, which reads the file in order, is done.
+void AdviseRandomReads(const ExternalDescriptorMemory& memory);
+
 class DescriptorArena {
  public:
   explicit DescriptorArena(const DescriptorArenaOptions& options);
@@ -62,6 +69,15 @@ class DescriptorArena {
 
   // Whether the matrix's data lies in this arena: a Copy's result or adopted memory.
   bool Holds(const cv::Mat& m) const;
+
+  // Asks the kernel to start reading, all at once, the pages of those
+  // matrices that lie in adopted memory (madvise MADV_WILLNEED, neighbouring
+  // pages merged into one request). A query's shortlisted landmarks and
+  // candidate scenes lie at random in the descriptor file; once it outgrows
+  // the page cache, the pages missing from it then arrive together instead
+  // of one synchronous fault after another (issue 15, item 4; core/README.md).
+  // Matrices in the arena's own chunks, anonymous and resident, are skipped.
+  void ReadAhead(const std::vector<const cv::Mat*>& matrices) const;
 
   // Gives a Copy's block back for reuse; the matrix (and every header
   // sharing its data) must not be read afterwards. Adopted memory and

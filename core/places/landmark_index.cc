@@ -266,14 +266,19 @@ std::vector<std::uint32_t> LandmarkIndex::Shortlist(const Signature& query, int 
   return slots;
 }
 
-std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
-                                                  const ObjectMatchOptions& matching) const {
+std::vector<std::uint32_t> LandmarkIndex::ShortlistOf(const StoredObject& query) const {
   ++queries_;
-  std::vector<LandmarkMatch> matches;
-  if (query.sift_count() == 0) return matches;
+  if (query.sift_count() == 0) return {};
   const auto [lo, hi] = CountWindow(query.sift_count(), options_.count_window);
-  const std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/true);
+  std::vector<std::uint32_t> shortlist = Shortlist(SignatureOf(query.descriptors), lo, hi, /*counted=*/true);
   verified_ += static_cast<long>(shortlist.size());
+  return shortlist;
+}
+
+std::vector<LandmarkMatch> LandmarkIndex::Verify(const StoredObject& query, const std::vector<std::uint32_t>& shortlist,
+                                                 const ObjectMatchOptions& matching) const {
+  std::vector<LandmarkMatch> matches;
+  if (shortlist.empty()) return matches;
   const DescriptorRows query_rows = RowsOf(query.descriptors);  // once for every landmark verified
   for (const std::uint32_t slot : shortlist) {
     const Landmark& landmark = landmarks_[slot];
@@ -284,6 +289,26 @@ std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
   std::sort(matches.begin(), matches.end(), [](const LandmarkMatch& a, const LandmarkMatch& b) {
     return a.correspondences > b.correspondences || (a.correspondences == b.correspondences && a.id < b.id);
   });
+  return matches;
+}
+
+std::vector<LandmarkMatch> LandmarkIndex::FindAll(const StoredObject& query,
+                                                  const ObjectMatchOptions& matching) const {
+  return Verify(query, ShortlistOf(query), matching);
+}
+
+std::vector<std::vector<LandmarkMatch>> LandmarkIndex::FindAll(const std::vector<const StoredObject*>& queries,
+                                                               const ObjectMatchOptions& matching,
+                                                               const ReadAhead& read_ahead) const {
+  std::vector<std::vector<std::uint32_t>> shortlists;
+  std::vector<const cv::Mat*> descriptors;
+  for (const StoredObject* query : queries) {
+    shortlists.push_back(ShortlistOf(*query));
+    for (const std::uint32_t slot : shortlists.back()) descriptors.push_back(&landmarks_[slot].object.descriptors);
+  }
+  if (read_ahead) read_ahead(descriptors);
+  std::vector<std::vector<LandmarkMatch>> matches;
+  for (std::size_t k = 0; k < queries.size(); ++k) matches.push_back(Verify(*queries[k], shortlists[k], matching));
   return matches;
 }
 

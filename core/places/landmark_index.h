@@ -145,6 +145,15 @@ class LandmarkIndex {
   // most correspondences first: the candidates a query object votes for.
   std::vector<LandmarkMatch> FindAll(const StoredObject& query, const ObjectMatchOptions& matching) const;
 
+  // FindAll of each of `queries`, in their order. Every shortlist is made
+  // first, and the shortlisted landmarks' descriptors are handed to
+  // `read_ahead` before any is verified, so that the pages they lie on in a
+  // mapped descriptor file can be asked for together (DescriptorArena::ReadAhead).
+  using ReadAhead = std::function<void(const std::vector<const cv::Mat*>&)>;
+  std::vector<std::vector<LandmarkMatch>> FindAll(const std::vector<const StoredObject*>& queries,
+                                                  const ObjectMatchOptions& matching,
+                                                  const ReadAhead& read_ahead) const;
+
   // How a search by `query` treats landmark `id`, for explaining a miss.
   enum class Probe { kUnknown, kOutsideWindow, kFiltered, kShortlisted };
   Probe Explain(const StoredObject& query, const LandmarkId& id) const;
@@ -198,6 +207,10 @@ class LandmarkIndex {
   Signature SignatureOf(const cv::Mat& descriptors) const;
   // `counted`: add to the probe counts (searches do, explanations do not).
   std::vector<std::uint32_t> Shortlist(const Signature& query, int lo, int hi, bool counted) const;
+  // A search's two halves: the shortlist of `query`'s count window (counted), and its verification.
+  std::vector<std::uint32_t> ShortlistOf(const StoredObject& query) const;
+  std::vector<LandmarkMatch> Verify(const StoredObject& query, const std::vector<std::uint32_t>& shortlist,
+                                    const ObjectMatchOptions& matching) const;
   // (equal entries, slot) of the window's landmarks that Shortlist ranks: every
   // one with at least min_equal_entries (0 each when exhaustive), found by
   // the scan or by the buckets.

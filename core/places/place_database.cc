@@ -216,10 +216,12 @@ Result<std::vector<Loop>> PlaceDatabase::Query(const SceneDescription& scene, in
   if (max_results < 1) return InvalidArgumentError("max_results must be >= 1");
   StoredScene c = ToStoredScene(scene, RobotId{}, 0.0);
   std::shared_lock lock(mutex_);
+  std::vector<const StoredObject*> probes;
+  for (const StoredObject& object : c.objects) probes.push_back(&object);
   std::map<SceneId, int> votes;
-  for (const StoredObject& object : c.objects) {
+  for (const std::vector<LandmarkMatch>& matches : FindLandmarks(probes)) {
     std::set<SceneId> seen;
-    ScenesOfMatches(landmarks_.FindAll(object, options_.matching), seen);
+    ScenesOfMatches(matches, seen);
     for (const SceneId s : seen) ++votes[s];
   }
   DecisionStats stats;

@@ -427,9 +427,13 @@ class PlaceDatabase {
                                         const std::vector<ObjectKey>& partners,
                                         const std::map<ObjectKey, LandmarkId>& pending) const;
   void ScenesOfMatches(const std::vector<LandmarkMatch>& matches, std::set<SceneId>& seen) const;
+  // Step 4's search by each of `objects`, their shortlists' descriptors
+  // read ahead together (DescriptorArena::ReadAhead).
+  std::vector<std::vector<LandmarkMatch>> FindLandmarks(const std::vector<const StoredObject*>& objects) const;
   std::map<SceneId, int> CandidateScenes(Decision& decision,
                                          const std::vector<std::vector<ObjectKey>>& partners) const;
   bool FarEnoughInTime(const StoredScene& c, const StoredScene& m) const;
+  bool CountsClose(const StoredScene& c, const StoredScene& m) const;  // step 5's "|O_c| is close to |O_m|"
   using Outcomes = std::map<SceneId, TraceStage>;
   // The robot's previous frame's loops: what temporal support is read from.
   std::vector<Loop> PreviousLoops(const RobotId& robot) const;

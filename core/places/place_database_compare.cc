@@ -53,14 +53,10 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
 // is its own here; CompareCandidates raises it by the temporal support.
 std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, const StoredScene& c,
                                                  const StoredScene& m, TraceStage& refused_at) const {
-  const double nc = static_cast<double>(c.objects.size());
-  const double nm = static_cast<double>(m.objects.size());
   refused_at = TraceStage::kCountRatio;
-  if (nc == 0 || nm == 0 || std::min(nc, nm) / std::max(nc, nm) < options_.min_object_count_ratio) {
-    return std::nullopt;
-  }
+  if (!CountsClose(c, m)) return std::nullopt;
   FrameMatch match = matcher_c.Match(m.objects);
-  const double matched = static_cast<double>(match.other_objects_refound) / nm;
+  const double matched = static_cast<double>(match.other_objects_refound) / static_cast<double>(m.objects.size());
   refused_at = TraceStage::kMatchedFraction;
   if (matched < options_.min_matched_fraction) return std::nullopt;
   Loop loop{m.id, m.robot, m.capture_time, matched, std::move(match.pairs), -1};
@@ -72,6 +68,12 @@ std::optional<Loop> PlaceDatabase::CompareScenes(const FrameMatcher& matcher_c, 
     loop.score = InlierShare(inliers, m);
   }
   return loop;
+}
+
+bool PlaceDatabase::CountsClose(const StoredScene& c, const StoredScene& m) const {
+  const double nc = static_cast<double>(c.objects.size());
+  const double nm = static_cast<double>(m.objects.size());
+  return nc > 0 && nm > 0 && std::min(nc, nm) / std::max(nc, nm) >= options_.min_object_count_ratio;
 }
 
 bool PlaceDatabase::FarEnoughInTime(const StoredScene& c, const StoredScene& m) const {
@@ -191,6 +193,15 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
   }
   Compared compared;
   if (ranked.empty()) return compared;  // a new place: no cells to build
+  // Every candidate's descriptors asked for before the first is read, and
+  // while c's cells are built (DescriptorArena::ReadAhead).
+  std::vector<const cv::Mat*> descriptors;
+  for (const auto& entry : ranked) {
+    const StoredScene& m = scenes_.at(entry.second).scene;
+    if (!CountsClose(c, m)) continue;
+    for (const StoredObject& o : m.objects) descriptors.push_back(&o.descriptors);
+  }
+  arena_.ReadAhead(descriptors);
   const FrameMatcher matcher_c(frame, options_.frame_matching, options_.frame_cells);  // c's descriptors prepared once for every candidate
   std::vector<Loop> found;
   for (const auto& [n, scene] : ranked) {

@@ -70,6 +70,12 @@ void PlaceDatabase::ScenesOfMatches(const std::vector<LandmarkMatch>& matches, s
   }
 }
 
+std::vector<std::vector<LandmarkMatch>> PlaceDatabase::FindLandmarks(
+    const std::vector<const StoredObject*>& objects) const {
+  return landmarks_.FindAll(objects, options_.matching,
+                            [this](const std::vector<const cv::Mat*>& descriptors) { arena_.ReadAhead(descriptors); });
+}
+
 // Step 4: every index object searches the range tree; a match adds the
 // landmark's scenes to M, no match founds a new landmark. Returns M as
 // scene -> number of c's landmarks seen there.
@@ -85,10 +91,18 @@ std::map<SceneId, int> PlaceDatabase::CandidateScenes(
   }
   std::map<SceneId, int> votes;
   const StoredScene& c = decision.scene;
+  std::vector<std::size_t> probing;
+  std::vector<const StoredObject*> probes;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
+    if (!decision.index_object[i] && !options_.probe_with_all_objects) continue;
+    probing.push_back(i);
+    probes.push_back(&c.objects[i]);
+  }
+  const std::vector<std::vector<LandmarkMatch>> found = FindLandmarks(probes);
+  for (std::size_t k = 0; k < probing.size(); ++k) {
+    const std::size_t i = probing[k];
     const bool index_object = decision.index_object[i];
-    if (!index_object && !options_.probe_with_all_objects) continue;
-    const std::vector<LandmarkMatch> matches = landmarks_.FindAll(c.objects[i], options_.matching);
+    const std::vector<LandmarkMatch>& matches = found[k];
     std::set<SceneId> seen;
     ScenesOfMatches(matches, seen);
     if (index_object) {

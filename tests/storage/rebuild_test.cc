@@ -3,17 +3,23 @@
 // rebuilt from the file must give the same answers: the same stats, every
 // scene, the same Query results, and the same next decision. The first
 // frames are each sent twice, a second apart (the robot stood still): the
-// second is rehearsed, and the rebuild knows those frames again.
+// second is rehearsed, and the rebuild knows those frames again. The
+// rebuilt database reads its descriptors from the mapped file, advised
+// for random reads.
 #include <algorithm>
+#include <filesystem>
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "core/places/place_database.h"
 #include "core/segmentation/pipeline.h"
 #include "core/sequence.h"
+#include "storage/descriptor_file.h"
 #include "storage/store.h"
+#include "tests/process_memory_view.h"
 #include "tests/storage/store_test_support.h"
 #include "tests/test_data.h"
 
@@ -95,6 +101,16 @@ TEST(RebuildTest, TheRebuiltIndexGivesTheSameAnswersAsTheOneThatRan) {
   EXPECT_EQ(report->rehearsals, rehearsals);
 
   ExpectSameStats(live.stats(), rebuilt.stats());
+  // The rebuilt scenes' descriptors lie in the mapped descriptor file, which
+  // the queries below then read at random (no read-around on a fault).
+  const std::string descriptor_file = std::filesystem::canonical(storage::DescriptorFilePath(path)).string();
+  int mappings = 0;
+  for (const testing::ProcessMapping& m : testing::ProcessMappings()) {
+    if (m.path != descriptor_file) continue;
+    ++mappings;
+    EXPECT_THAT(m.flags, ::testing::IsSupersetOf({"rd", "rr"}));
+  }
+  EXPECT_EQ(mappings, 1) << descriptor_file;
   for (std::size_t i = 0; i < kSentTwice; ++i) {
     const SequenceFrame& frame = (*frames)[i];
     EXPECT_EQ(rebuilt.FindScene(frame.robot, frame.time + 1.0), live.FindScene(frame.robot, frame.time + 1.0));

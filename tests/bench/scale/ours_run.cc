@@ -189,7 +189,10 @@ int RunOurs(const BenchArgs& args, const std::string& search, const std::vector<
       }
     }
     fill_ms += Ms(segment_start, Clock::now());
-    if (mapped) mapped->ReleaseResidentPages();
+    if (mapped) {
+      mapped->ReleaseResidentPages();
+      AdviseRandomReads(mapped->memory());  // as storage does once a rebuild is done
+    }
     Row& row = rows[size];
     row.size = size;
     row.ours = true;

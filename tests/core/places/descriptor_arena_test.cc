@@ -1,15 +1,25 @@
 // DescriptorArena: copies keep their contents whatever comes after them,
 // across chunks, for copies larger than a chunk and for views of a matrix;
-// released blocks are reused and the arena stops growing under churn.
+// released blocks are reused and the arena stops growing under churn;
+// adopted file mappings are read at random and read ahead where asked.
 #include "core/places/descriptor_arena.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <random>
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "tests/process_memory_view.h"
 
 namespace placerec {
 namespace {
@@ -182,6 +192,87 @@ TEST(DescriptorArena, ChurnAtABoundedSizeStopsMappingNewChunks) {
   }
   EXPECT_LE(arena.mapped_bytes(), mapped_after_warm_up + 2 * kMiB);  // 18,000 more copies, at most two more chunks
   EXPECT_LT(arena.mapped_bytes(), 8 * kMiB);  // without reuse: over 100 MB
+}
+
+// A file of random descriptor rows, written durably and then dropped from
+// the page cache, mapped read-only as storage maps its descriptor file.
+class DroppedFileMapping {
+ public:
+  explicit DroppedFileMapping(std::size_t bytes) : bytes_(bytes) {
+    char name[] = "/tmp/placerec-arena-test-XXXXXX";
+    fd_ = mkstemp(name);
+    if (fd_ < 0) return;
+    unlink(name);
+    std::mt19937 rng(15);
+    const cv::Mat rows = RandomRows(static_cast<int>(bytes / 128), rng);
+    if (pwrite(fd_, rows.data, bytes, 0) != static_cast<ssize_t>(bytes) || fdatasync(fd_) != 0) return;
+    posix_fadvise(fd_, 0, static_cast<off_t>(bytes), POSIX_FADV_DONTNEED);  // clean pages: dropped
+    void* data = mmap(nullptr, bytes, PROT_READ, MAP_SHARED, fd_, 0);
+    if (data != MAP_FAILED) data_ = static_cast<unsigned char*>(data);
+  }
+  ~DroppedFileMapping() {
+    if (data_ != nullptr) munmap(data_, bytes_);
+    if (fd_ >= 0) close(fd_);
+  }
+  DroppedFileMapping(const DroppedFileMapping&) = delete;
+  DroppedFileMapping& operator=(const DroppedFileMapping&) = delete;
+
+  const unsigned char* data() const { return data_; }
+  // `rows` rows from byte `offset`, as a rebuilt object's view into the mapping.
+  cv::Mat Rows(std::size_t offset, int rows) const {
+    return cv::Mat(rows, 128, CV_8U, const_cast<unsigned char*>(data_ + offset));
+  }
+
+ private:
+  std::size_t bytes_;
+  int fd_ = -1;
+  unsigned char* data_ = nullptr;
+};
+
+// Waits, at most 10 s, until every page `m` lies on is in the page cache.
+bool BecomesResident(const cv::Mat& m) {
+  const std::size_t bytes = m.total() * m.elemSize();
+  const std::size_t page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+  const std::size_t pages = (reinterpret_cast<std::uintptr_t>(m.data) % page + bytes + page - 1) / page;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (testing::ResidentPages(m.data, bytes) < pages) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+TEST(DescriptorArena, AdviseRandomReadsMarksTheMapping) {
+  const DroppedFileMapping file(std::size_t{1} << 20);
+  ASSERT_NE(file.data(), nullptr);
+  EXPECT_THAT(testing::MappingFlags(file.data()), ::testing::Not(::testing::Contains("rr")));
+  AdviseRandomReads(ExternalDescriptorMemory{nullptr, file.data(), std::size_t{1} << 20});
+  EXPECT_THAT(testing::MappingFlags(file.data()), ::testing::Contains("rr"));
+  EXPECT_THAT(testing::MappingFlags(file.data()), ::testing::Contains("rd"));  // the flags were read at all
+}
+
+// The pages of the matrices asked for arrive without being touched, and
+// only those: the stretches between them stay out of the page cache.
+TEST(DescriptorArena, ReadAheadBringsInTheAdoptedPagesOfTheMatricesAskedForOnly) {
+  constexpr std::size_t kBytes = std::size_t{4} << 20;
+  const DroppedFileMapping file(kBytes);
+  ASSERT_NE(file.data(), nullptr);
+  ExternalDescriptorMemory memory{nullptr, file.data(), kBytes};
+  AdviseRandomReads(memory);
+  DescriptorArena arena(DescriptorArenaOptions{kMiB, true});
+  arena.Adopt(memory);
+  std::mt19937 rng(16);
+  const cv::Mat own = arena.Copy(RandomRows(30, rng));  // anonymous: skipped
+  const cv::Mat first = file.Rows(kMiB / 2 + 64, 40);    // 5 KB across two or three pages
+  const cv::Mat second = file.Rows(2 * kMiB + 128, 40);
+  const cv::Mat between = file.Rows(kMiB + kMiB / 2, 512);  // 64 KB asked for by nobody
+  ASSERT_EQ(testing::ResidentPages(file.data(), kBytes), 0u) << "the file's pages were not dropped";
+  const cv::Mat empty;
+  arena.ReadAhead({&own, &first, &empty, &second});
+  EXPECT_TRUE(BecomesResident(first));
+  EXPECT_TRUE(BecomesResident(second));
+  EXPECT_EQ(testing::ResidentPages(between.data, between.total()), 0u);
+  EXPECT_LE(testing::ResidentPages(file.data(), kBytes), 8u);  // the two views' pages, nothing around them
 }
 
 }  // namespace

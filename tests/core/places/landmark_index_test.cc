@@ -178,6 +178,39 @@ TEST(LandmarkIndex, BucketsWithTwoRowsABandStillFindStrongViews) {
   }
 }
 
+// The search of many objects at once (PlaceDatabase's step 4) finds what
+// each search alone does, and hands every shortlisted landmark's
+// descriptors to the read-ahead once, before verifying any.
+TEST(LandmarkIndex, SearchingManyAtOnceFindsWhatEachSearchDoesAndReadsTheShortlistsAhead) {
+  const Fixture f = MakeFixture();
+  LandmarkIndex alone(LandmarkIndexOptions{});
+  LandmarkIndex together(LandmarkIndexOptions{});
+  Fill(f, alone);
+  Fill(f, together);
+  std::set<const unsigned char*> landmark_rows;
+  for (const StoredObject& o : f.landmarks) landmark_rows.insert(o.descriptors.data);
+  std::vector<const StoredObject*> queries;
+  for (const StoredObject& q : f.queries) queries.push_back(&q);
+  const StoredObject no_sift;  // no descriptors: searched, nothing shortlisted
+  queries.push_back(&no_sift);
+  const ObjectMatchOptions matching;
+  int calls = 0;
+  std::size_t read_ahead = 0;
+  const std::vector<std::vector<LandmarkMatch>> found =
+      together.FindAll(queries, matching, [&](const std::vector<const cv::Mat*>& descriptors) {
+        ++calls;
+        read_ahead = descriptors.size();
+        for (const cv::Mat* m : descriptors) EXPECT_EQ(landmark_rows.count(m->data), 1u) << "not a landmark's rows";
+      });
+  ASSERT_EQ(found.size(), queries.size());
+  for (std::size_t q = 0; q < queries.size(); ++q) ExpectSameMatches(alone.FindAll(*queries[q], matching), found[q], q);
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(static_cast<long>(read_ahead), together.probe_counts().verified);
+  EXPECT_GT(read_ahead, f.bases.size());
+  EXPECT_EQ(together.probe_counts().queries, alone.probe_counts().queries);
+  EXPECT_EQ(together.probe_counts().verified, alone.probe_counts().verified);
+}
+
 TEST(LandmarkIndexOptions, BandRowsMustDivideTheBandEntries) {
   LandmarkIndexOptions options;
   for (const int rows : {1, 2, 4}) {
