@@ -117,7 +117,7 @@ class SequenceRun {
 
  private:
   Ledger Explain(const EvalReport& report) const {
-    Ledger ledger = BuildLedger(traces_, report.runs[0].detections, *evaluator_, report.scores[0]->full_precision);
+    Ledger ledger = BuildLedger(traces_, SweptDetections(report.runs[0]), *evaluator_, report.scores[0]->full_precision);
     for (const LedgerRow& row : ledger.rows) {
       if (row.partner_index < 0) continue;
       CountCorrespondences(kept_.at(row.query_index), kept_.at(row.partner_index), ledger.share);

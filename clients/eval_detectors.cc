@@ -80,7 +80,17 @@ class OursDetector : public Detector {
     run_.landmark_matches += decision->stats.landmark_matches;
     run_.candidates += decision->stats.candidates;
     run_.compared += decision->stats.compared;
+    if (Status s = frames_.Report(frame, ReportableHypotheses(*decision), run_.below_threshold); !s.ok()) return s;
     return frames_.Report(frame, decision->loops, run_.detections);
+  }
+
+  // The hypotheses that pass the inlier floor: a lower --min-score reports them.
+  std::vector<Loop> ReportableHypotheses(const Decision& decision) const {
+    std::vector<Loop> reportable;
+    for (const Loop& loop : decision.hypotheses) {
+      if (loop.inliers >= database_.options().geometry.min_inliers) reportable.push_back(loop);
+    }
+    return reportable;
   }
 
   MethodRun Finish() override {

@@ -27,7 +27,15 @@ inline constexpr const char* kBaselineSiftRansac = "sift-ransac";
 struct MethodRun {
   std::string name;
   bool has_objects = true;  // the baselines store frames, not objects
-  std::vector<Detection> detections;
+  std::vector<Detection> detections;  // the loops reported at the default threshold
+  // Ours only: the loops that passed the geometric check and its inlier floor
+  // but scored below --min-score, exactly those a lower --min-score would
+  // report (without retention limits the decisions are the same either way:
+  // hypotheses support the next frames as loops do). Never counted at the
+  // default threshold; the precision-recall sweep counts them, so it sweeps
+  // ours' score below its default as it sweeps sift-ransac's inlier count
+  // down to that detector's floor.
+  std::vector<Detection> below_threshold;
   long frames = 0;
   long scenes_stored = 0;
   long objects_detected = 0;

@@ -26,6 +26,7 @@ void WriteMethodJson(JsonWriter& json, const MethodRun& run, const std::optional
   json.BeginObject();
   json.Key("name").String(run.name);
   json.Key("loops_reported").Integer(static_cast<long long>(run.detections.size()));
+  if (run.has_objects) json.Key("below_threshold").Integer(static_cast<long long>(run.below_threshold.size()));
   if (scored) {
     const LoopMetrics& m = scored->metrics;
     json.Key("true").Integer(m.true_detections).Key("false").Integer(m.false_detections);
@@ -115,6 +116,12 @@ void PrintCounts(const std::vector<MethodRun>& runs) {
 
 }  // namespace
 
+std::vector<Detection> SweptDetections(const MethodRun& run) {
+  std::vector<Detection> swept = run.detections;
+  swept.insert(swept.end(), run.below_threshold.begin(), run.below_threshold.end());
+  return swept;
+}
+
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;
   const std::size_t mid = values.size() / 2;
@@ -127,7 +134,7 @@ double Median(std::vector<double> values) {
 std::optional<Scored> Score(const EvalInputs& in, const MethodRun& run, double min_gap_s) {
   if (!in.truth) return std::nullopt;
   const LoopEvaluator evaluator(in.frames, *in.truth, min_gap_s);
-  std::vector<LoopMetrics> curve = evaluator.PrecisionRecallCurve(run.detections);
+  std::vector<LoopMetrics> curve = evaluator.PrecisionRecallCurve(SweptDetections(run));
   const FullPrecisionPoint full_precision = FullPrecisionOnCurve(curve);
   return Scored{evaluator.Evaluate(run.detections), full_precision, std::move(curve)};
 }
@@ -171,6 +178,9 @@ void PrintText(const EvalReport& report) {
   for (const MethodRun& run : runs) std::printf(" %18s", run.name.c_str());
   std::printf("\n");
   Row("loops reported", runs, [&](std::size_t i) { return Count(static_cast<long>(runs[i].detections.size())); });
+  Row("below the threshold (swept only)", runs, [&](std::size_t i) {
+    return runs[i].has_objects ? Count(static_cast<long>(runs[i].below_threshold.size())) : std::string("-");
+  });
   if (in.truth) PrintAccuracy(runs, report.scores);
   PrintCounts(runs);
   if (runs.size() > 1) {

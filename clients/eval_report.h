@@ -31,7 +31,12 @@ struct EvalReport {
   std::string pr_curve;                       // the PNG written, if any
 };
 
-// The run's scores, or nullopt without ground truth.
+// What the precision-recall sweep counts: the reported loops and those below
+// the threshold (MethodRun::below_threshold).
+std::vector<Detection> SweptDetections(const MethodRun& run);
+
+// The run's scores, or nullopt without ground truth: the metrics of its
+// reported loops; the curve and recall at 100% precision over every swept one.
 std::optional<Scored> Score(const EvalInputs& in, const MethodRun& run, double min_gap_s);
 
 double Median(std::vector<double> values);

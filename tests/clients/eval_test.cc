@@ -2,7 +2,9 @@
 // stage counts add up to the loop frames, its rows agree with the counts
 // and with the recall reported, and the sift-ransac peer runs beside ours
 // and finds the castle's loops; the precision-recall PNG is written; a
-// shuffled order is scored against its renumbered ground truth.
+// shuffled order is scored against its renumbered ground truth; the
+// precision-recall sweep of ours reaches below its default threshold, over
+// exactly the loops a lower --min-score reports.
 #include <unistd.h>
 
 #include <filesystem>
@@ -89,6 +91,31 @@ TEST(EvalCommand, AShuffledOrderIsScoredAgainstItsRenumberedGroundTruth) {
   const CliResult bad = RunCli("placerec", {"eval", "--sequence", sequence, "--shuffle", "two"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--shuffle"), std::string::npos) << bad.err;
+}
+
+// fountain-P11: at the default --min-score ours reports no loop (its two
+// loop frames, 57-60 degrees round the fountain, score below it), yet its
+// sweep finds one at 100% precision among the loops below the threshold.
+// Those are what --min-score 0 reports: the same recall at 100% precision,
+// nothing left below.
+TEST(EvalCommand, TheSweepCountsTheLoopsALowerThresholdReports) {
+  PLACEREC_REQUIRE_DATA();
+  const std::string sequence = *DataRoot() + "/strecha-768/fountain-P11/sequence.txt";
+  const CliResult by_default = RunCli("placerec", {"eval", "--sequence", sequence, "--json"});
+  const CliResult lowered = RunCli("placerec", {"eval", "--sequence", sequence, "--min-score", "0", "--json"});
+  ASSERT_EQ(by_default.exit_code, 0) << by_default.err;
+  ASSERT_EQ(lowered.exit_code, 0) << lowered.err;
+  const Struct report = JsonObject(by_default.out);
+  const Struct report_lowered = JsonObject(lowered.out);
+  const Struct& ours = List(report, "methods").values(0).struct_value();
+  const Struct& ours_lowered = List(report_lowered, "methods").values(0).struct_value();
+  EXPECT_EQ(Number(ours, "false"), 0);
+  EXPECT_GT(Number(ours, "below_threshold"), 0);
+  EXPECT_GT(Number(ours, "recall_at_full_precision"), Number(ours, "recall"));
+  EXPECT_LT(Number(ours, "full_precision_threshold"), 0.05);
+  EXPECT_EQ(Number(ours_lowered, "loops_reported"), Number(ours, "loops_reported") + Number(ours, "below_threshold"));
+  EXPECT_EQ(Number(ours_lowered, "below_threshold"), 0);
+  EXPECT_DOUBLE_EQ(Number(ours_lowered, "recall_at_full_precision"), Number(ours, "recall_at_full_precision"));
 }
 
 }  // namespace
