@@ -3,7 +3,8 @@
 # `placerec eval` beside both baselines, each one's JSON and precision-recall
 # plot saved in OUT, then one Markdown table on stdout (a row per sequence
 # and detector, scripts/accuracy_table.py); tour once more in a shuffled
-# order (`placerec eval --shuffle 1`, the row tour-shuffled).
+# order (`placerec eval --shuffle 1`, the row tour-shuffled), and at 640 and
+# 480 pixels wide (the rows tour-640 and tour-480).
 #
 #   scripts/accuracy.sh [OUT]    # OUT: default /tmp/placerec-accuracy
 #
@@ -59,6 +60,11 @@ done
 # Tour's photos in another order (seed 1): unrelated places one after
 # another, as photos of a fleet may come, not a walk.
 run_eval tour-shuffled strecha-768/tour --shuffle 1
+# Tour's photos brought down to 640 and 480 pixels wide before SIFT
+# (--max-analysis-side): what the parameters chosen on 768x512 photos give
+# on smaller frames with fewer keypoints (480 wide: ~890 a frame).
+run_eval tour-640 strecha-768/tour --max-analysis-side 640
+run_eval tour-480 strecha-768/tour --max-analysis-side 480
 
 if ((${#reports[@]} > 0)); then
   echo "accuracy: JSON and precision-recall plots in $out" >&2
