@@ -88,7 +88,7 @@ class OursDetector : public Detector {
   std::vector<Loop> ReportableHypotheses(const Decision& decision) const {
     std::vector<Loop> reportable;
     for (const Loop& loop : decision.hypotheses) {
-      if (loop.inliers >= database_.options().geometry.min_inliers) reportable.push_back(loop);
+      if (MeetsInlierFloor(loop, database_.options().geometry)) reportable.push_back(loop);
     }
     return reportable;
   }

@@ -70,6 +70,12 @@ struct GeometricCheckOptions {
 // relative to it).
 int GeometricInliers(const FrameMatch& match, cv::Size image_size, const GeometricCheckOptions& options);
 
+// Whether a loop that passed the geometric check has the inliers to be
+// reported (min_inliers, the floor under the score); it is reported when its
+// score reaches min_score too. A lower min_score reports exactly the
+// hypotheses that meet the floor (`placerec eval`'s sweep counts them).
+bool MeetsInlierFloor(const Loop& loop, const GeometricCheckOptions& options);
+
 // Beyond the paper: temporal consistency over a robot's consecutive frames,
 // as DLoopDetector and RTAB-Map use. A loop of c onto m is supported when
 // the robot's previous frame closed a loop onto a scene of m's robot at most

@@ -45,6 +45,10 @@ int GeometricInliers(const FrameMatch& match, cv::Size image_size, const Geometr
   }
 }
 
+bool MeetsInlierFloor(const Loop& loop, const GeometricCheckOptions& options) {
+  return loop.inliers >= options.min_inliers;
+}
+
 // Step 5 for one candidate: "if |O_c| is close to |O_m| and around 50% of
 // O_c get matched with O_m and there is a big difference between t_c and
 // t_m, then detect a loop". m's stored objects are matched with every
@@ -218,7 +222,7 @@ PlaceDatabase::Compared PlaceDatabase::CompareCandidates(const StoredScene& c, c
       loop.score = SupportedScore(loop.score, SupportOf(sources, loop.scene, confirmed), options_.temporal);
     }
     const bool reported = !options_.geometry.enabled ||
-                          (loop.score >= options_.geometry.min_score && loop.inliers >= options_.geometry.min_inliers);
+                          (loop.score >= options_.geometry.min_score && MeetsInlierFloor(loop, options_.geometry));
     if (outcomes != nullptr && reported) (*outcomes)[loop.scene] = TraceStage::kReported;
     (reported ? compared.loops : compared.hypotheses).push_back(std::move(loop));
   }
